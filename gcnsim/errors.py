@@ -1,0 +1,31 @@
+"""Error types and the command-line exit codes they map to (DESIGN.md: 0 ok, 1 failed, 2 bad input, 3 internal)."""
+from __future__ import annotations
+
+EXIT_OK = 0
+EXIT_FAILED = 1       # a gate, a --check or a kernel failed (fault, runaway)
+EXIT_BAD_INPUT = 2    # the message names what and where
+EXIT_INTERNAL = 3     # an internal or toolchain failure, with the component named
+
+
+class GcnsimError(Exception):
+    """Base class: every error a user can see. `str(err)` is the whole message."""
+    exit_code = EXIT_INTERNAL
+
+
+class BadInput(GcnsimError):
+    """The user's input is wrong: a file, kernel, target, option or value. Say which and what to do."""
+    exit_code = EXIT_BAD_INPUT
+
+
+class KernelFailure(GcnsimError):
+    """A kernel ran and failed: a fault, a runaway wave, a --check mismatch, a gate regression."""
+    exit_code = EXIT_FAILED
+
+
+class ToolchainError(GcnsimError):
+    """A real component (clang, glslang, RADV, PoCL) is missing or crashed. Name the component."""
+    exit_code = EXIT_INTERNAL
+
+    def __init__(self, component: str, message: str):
+        super().__init__(f"{component}: {message}")
+        self.component = component

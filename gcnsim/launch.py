@@ -1,0 +1,82 @@
+"""Launch: one dispatch of an OpenCL kernel (grid, group size, arguments with their data). Effects build them in
+Python; launch files (DESIGN.md "Launch files") are parsed into the same records. Run by PoCL (gcnsim.pocl) and by
+the emulator (gcnsim.emu)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class BufferArg:
+    """A __global or __constant buffer. `data` is the initial contents (a 1-D numpy array of dtype)."""
+    name: str
+    data: np.ndarray
+    placement: str = "main"        # "main" | "esram" (Xbox One) ...
+    read_only: bool = False        # an input the kernel never writes (PoCL: CL_MEM_READ_ONLY)
+
+    @property
+    def dtype(self) -> np.dtype:
+        return self.data.dtype
+
+
+@dataclass(frozen=True)
+class ScalarArg:
+    """A by-value argument; vector types (float4 ...) are a numpy array of the component dtype with 2/3/4/8/16 items
+    (a 3-component vector occupies 4 slots, as in OpenCL)."""
+    name: str
+    value: np.ndarray              # shape () for scalars, (n,) for vectors
+
+
+@dataclass(frozen=True)
+class LocalArg:
+    """A __local pointer argument of `bytes` bytes per workgroup."""
+    name: str
+    bytes: int
+
+
+@dataclass(frozen=True)
+class ImageArg:
+    """An image2d_t / image3d_t argument. `data` has shape (depth, height, width, channels) (depth 1 for 2-D),
+    dtype float32 (CL_FLOAT) or uint8 (CL_UNORM_INT8) per `format`. Written images are outputs like buffers."""
+    name: str
+    data: np.ndarray
+    format: str                    # "r32f" | "rg32f" | "rgba32f" | "rgba8" (unorm)
+    dims: int = 2                  # 2 or 3
+    access: str = "read_only"      # "read_only" | "write_only"
+
+
+@dataclass(frozen=True)
+class SamplerArg:
+    """A sampler_t argument (or the constant sampler a kernel declares): normalised coords, address and filter
+    modes as OpenCL names them."""
+    name: str
+    normalized_coords: bool = True
+    addressing: str = "clamp_to_edge"   # "none" | "clamp_to_edge" | "clamp" | "repeat" | "mirrored_repeat"
+    filtering: str = "linear"           # "nearest" | "linear"
+
+
+KernelArg = BufferArg | ScalarArg | LocalArg | ImageArg | SamplerArg
+
+
+@dataclass(frozen=True)
+class Launch:
+    kernel: str
+    global_size: tuple[int, ...]   # work-items per dimension (OpenCL convention), each a multiple of local_size
+    local_size: tuple[int, ...]
+    args: tuple[KernelArg, ...] = field(default_factory=tuple)
+
+    @property
+    def group_size(self) -> int:
+        return int(np.prod(self.local_size))
+
+    @property
+    def num_groups(self) -> tuple[int, ...]:
+        return tuple(g // l for g, l in zip(self.global_size, self.local_size))
+
+    def arg(self, name: str) -> KernelArg:
+        for a in self.args:
+            if a.name == name:
+                return a
+        raise KeyError(name)
