@@ -1,0 +1,113 @@
+"""Front ends: source file -> list[CompiledKernel], with real compilers only.
+
+    compile_source("shaders/starter/copy.cl", "ps4")              # OpenCL C: clang-16 + libclc (gcnsim.compile.opencl)
+    compile_source("shaders/fog/fog.comp", "xb1", compiler="llvm") # GLSL/HLSL: glslang + RADV (gcnsim.compile.vulkan)
+
+`.cl` goes to clang-16 (GCN targets: amdgcn; TeraScale targets: r600); `.comp`/`.glsl`/`.hlsl` to RADV. For OpenCL C
+`compiler` is ignored: clang's AMDGPU back end (LLVM) is the only compiler, and CompiledKernel.compiler says "llvm".
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from gcnsim.compile.kernel import CompiledKernel
+from gcnsim.compile.options import (COMPILERS, DENORMAL_MODES, CompileOptions, add_compile_arguments,
+                                    options_from_args, parse_defines)
+from gcnsim.errors import BadInput
+
+__all__ = ["CompiledKernel", "CompileOptions", "compile_source", "compile_with_options", "add_compile_arguments",
+           "options_from_args", "resolve_target", "select_kernel"]
+
+OPENCL_SUFFIXES = (".cl",)
+VULKAN_SUFFIXES = (".comp", ".glsl", ".hlsl")
+
+
+def resolve_target(target: Any):
+    """A Target object (gcnsim.targets) from a Target or a target name; unknown names are BadInput listing valid ones."""
+    if not isinstance(target, str):
+        return target
+    try:
+        from gcnsim.targets import load_target   # T's loader raises BadInput naming the valid targets
+    except ImportError:
+        return _fallback_target(target)
+    return load_target(target)
+
+
+def _fallback_target(name: str):
+    # TEMPORARY until gcnsim.targets lands (colleague T): the ISA names only, no hardware figures.
+    from types import SimpleNamespace
+    table = {"ps4": ("bonaire", "gfx7"), "xb1": ("bonaire", "gfx7"), "hd7970": ("tahiti", "gfx6"),
+             "r7-260x": ("bonaire", "gfx7"), "r9-290x": ("gfx702", "gfx7"), "r9-nano": ("fiji", "gfx8"),
+             "vega64": ("gfx900", "gfx9"), "hd5870": ("cypress", "terascale")}
+    if name not in table:
+        raise BadInput(f"unknown target {name!r}; valid targets: {', '.join(table)}")
+    mcpu, generation = table[name]
+    family = "terascale" if generation == "terascale" else "gcn"
+    return SimpleNamespace(name=name, mcpu=mcpu, generation=generation, family=family, radv_family=mcpu)
+
+
+def compile_source(path: str | Path, target: Any, *, kernel: str | None = None,
+                   defines: Mapping[str, object] | Iterable[str] | None = None, include_dirs: Iterable[str] = (),
+                   denormals: str = "flush", compiler: str = "aco", debug_info: bool = False) -> list[CompiledKernel]:
+    """Compile every kernel of `path` for `target` (or only `kernel`). Results come from the compile cache when the
+    source, includes, options, target and compiler version are unchanged."""
+    source = Path(path)
+    if not source.is_file():
+        raise BadInput(f"{path}: no such source file")
+    if compiler not in COMPILERS:
+        raise BadInput(f"--compiler {compiler!r}: choose one of {', '.join(COMPILERS)}")
+    if denormals not in DENORMAL_MODES:
+        raise BadInput(f"--denormals {denormals!r}: choose one of {', '.join(DENORMAL_MODES)}")
+    resolved = resolve_target(target)
+    parsed_defines = parse_defines(defines)
+    dirs = tuple(str(d) for d in include_dirs)
+    for folder in dirs:
+        if not Path(folder).is_dir():
+            raise BadInput(f"-I {folder}: no such include directory")
+    suffix = source.suffix.lower()
+    if suffix in OPENCL_SUFFIXES:
+        kernels = _compile_opencl_any(source, resolved, defines=parsed_defines, include_dirs=dirs,
+                                      denormals=denormals, debug_info=debug_info)
+        return select_kernel(kernels, kernel, source)
+    if suffix in VULKAN_SUFFIXES:
+        from gcnsim.compile.vulkan import compile_vulkan   # colleague V's front end; imported only when needed
+        return compile_vulkan(source, resolved, entry=kernel, defines=parsed_defines, include_dirs=dirs,
+                              compiler=compiler)
+    raise BadInput(f"{path}: unknown source type {suffix or '(none)'}; expected .cl (OpenCL C), "
+                   f".comp/.glsl (GLSL compute) or .hlsl (HLSL compute)")
+
+
+def _compile_opencl_any(source: Path, target: Any, **options) -> list[CompiledKernel]:
+    """GCN targets -> amdgcn; TeraScale -> r600; anything else (xenos ...) has no compiler here."""
+    if str(getattr(target, "generation", "")).startswith("gfx"):
+        from gcnsim.compile import opencl
+        return opencl.compile_opencl(source, target, **options)
+    from gcnsim.compile import terascale
+    if getattr(target, "family", None) == "terascale" or terascale.is_r600_mcpu(getattr(target, "mcpu", None)):
+        return terascale.compile_terascale(source, target, **options)
+    raise BadInput(f"target {_target_name(target)} (family {getattr(target, 'family', '?')}): no OpenCL C "
+                   f"compiler applies to it here (clang-16 targets GCN as amdgcn and TeraScale as r600); "
+                   f"pick a GCN target such as ps4, or a TeraScale one such as hd5870")
+
+
+def compile_with_options(path: str | Path, options: CompileOptions, target: Any = None) -> list[CompiledKernel]:
+    """`compile_source` with the shared command-line options (see `options_from_args`)."""
+    return compile_source(path, target if target is not None else options.target, kernel=options.kernel,
+                          defines=options.defines, include_dirs=options.include_dirs, denormals=options.denormals,
+                          compiler=options.compiler, debug_info=options.debug_info)
+
+
+def select_kernel(kernels: list[CompiledKernel], name: str | None, source: Path) -> list[CompiledKernel]:
+    """All kernels, or the one named; an unknown name is BadInput listing the file's kernels."""
+    if name is None:
+        return kernels
+    chosen = [k for k in kernels if k.name == name]
+    if not chosen:
+        names = ", ".join(k.name for k in kernels) or "(none)"
+        raise BadInput(f"{source}: no kernel named {name!r}; kernels in this file: {names}")
+    return chosen
+
+
+def _target_name(target: Any) -> str:
+    return getattr(target, "name", str(target))
