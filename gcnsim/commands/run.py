@@ -1,0 +1,64 @@
+"""`gcnsim run EFFECT [--variant V] [--size small|full] [--out DIR] [--json]`: run an effect on PoCL, check every
+pass against its numpy reference, write the effect's images. Exit 1 when a reference check fails."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from gcnsim.errors import EXIT_FAILED, EXIT_OK
+from gcnsim.jsonout import dumps, envelope
+from gcnsim.paths import REPORTS_DIR
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("effect", help="effect name (see `gcnsim effects`)")
+    parser.add_argument("--variant", default="default", help="variant, '+' combines (e.g. split+slices128)")
+    parser.add_argument("--size", default="full", help="scene size preset: small | full (default full)")
+    parser.add_argument("--out", default=None,
+                        help="directory for the PNGs (default reports/run/EFFECT-VARIANT-SIZE)")
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+
+
+def run(args) -> int:
+    from effects.registry import get_effect
+    from effects.runner import run_effect
+    from gcnsim.report.effect_images import check_writable
+
+    effect = get_effect(args.effect)
+    variant, _ = effect.parse_variant(args.variant)
+    effect.check_size(args.size)
+    out_dir = Path(args.out) if args.out else REPORTS_DIR / "run" / f"{effect.name}-{variant}-{args.size}"
+    check_writable(out_dir)  # fail before minutes of work, not after
+    result = run_effect(effect.name, variant, args.size, out_dir=out_dir)
+    doc = result_document(result)
+    if args.json:
+        print(dumps(envelope(doc)))
+    else:
+        _print_table(doc)
+    return EXIT_OK if result.reference_check == "pass" else EXIT_FAILED
+
+
+def result_document(result) -> dict:
+    passes = []
+    for p in result.passes:
+        passes.append({"name": p.name, "kernel": p.kernel, "source": p.source, "launch": p.launch,
+                       "max_abs_err": p.max_abs_err, "max_rel_err": p.max_rel_err,
+                       "bad_fraction": p.bad_fraction,
+                       "tolerance": {"max_abs": p.tolerance.max_abs, "max_rel": p.tolerance.max_rel,
+                                     "max_bad_fraction": p.tolerance.max_bad_fraction},
+                       "reference_check": "pass" if p.passed else "fail",
+                       "pocl_seconds": round(p.pocl_seconds, 4), "outputs": list(p.outputs)})
+    return {"effect": result.effect, "variant": result.variant, "size": result.size,
+            "reference_check": result.reference_check, "passes": passes,
+            "outputs": [str(path) for path in result.outputs]}
+
+
+def _print_table(doc: dict) -> None:
+    print(f"{doc['effect']} (variant {doc['variant']}, size {doc['size']}): reference check {doc['reference_check']}")
+    print(f"  {'pass':<16} {'grid':<16} {'group':<10} {'max_abs_err':>12} {'bad':>8} {'PoCL s':>8}  check")
+    for p in doc["passes"]:
+        grid = "x".join(map(str, p["launch"]["global"]))
+        group = "x".join(map(str, p["launch"]["local"]))
+        print(f"  {p['name']:<16} {grid:<16} {group:<10} {p['max_abs_err']:>12.3g} {p['bad_fraction']:>8.2%} "
+              f"{p['pocl_seconds']:>8.3f}  {p['reference_check']}")
+    for path in doc["outputs"]:
+        print(f"  wrote {path}")
