@@ -27,24 +27,8 @@ def resolve_target(target: Any):
     """A Target object (gcnsim.targets) from a Target or a target name; unknown names are BadInput listing valid ones."""
     if not isinstance(target, str):
         return target
-    try:
-        from gcnsim.targets import load_target   # T's loader raises BadInput naming the valid targets
-    except ImportError:
-        return _fallback_target(target)
+    from gcnsim.targets import load_target   # raises BadInput naming the valid targets
     return load_target(target)
-
-
-def _fallback_target(name: str):
-    # TEMPORARY until gcnsim.targets lands (colleague T): the ISA names only, no hardware figures.
-    from types import SimpleNamespace
-    table = {"ps4": ("bonaire", "gfx7"), "xb1": ("bonaire", "gfx7"), "hd7970": ("tahiti", "gfx6"),
-             "r7-260x": ("bonaire", "gfx7"), "r9-290x": ("gfx702", "gfx7"), "r9-nano": ("fiji", "gfx8"),
-             "vega64": ("gfx900", "gfx9"), "hd5870": ("cypress", "terascale")}
-    if name not in table:
-        raise BadInput(f"unknown target {name!r}; valid targets: {', '.join(table)}")
-    mcpu, generation = table[name]
-    family = "terascale" if generation == "terascale" else "gcn"
-    return SimpleNamespace(name=name, mcpu=mcpu, generation=generation, family=family, radv_family=mcpu)
 
 
 def compile_source(path: str | Path, target: Any, *, kernel: str | None = None,
