@@ -8,6 +8,7 @@
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -53,7 +54,8 @@ def compile_source(path: str | Path, target: Any, *, kernel: str | None = None,
     if suffix in OPENCL_SUFFIXES:
         kernels = _compile_opencl_any(source, resolved, defines=parsed_defines, include_dirs=dirs,
                                       denormals=denormals, debug_info=debug_info)
-        return select_kernel(kernels, kernel, source)
+        # a cache hit may come from the same file reached by another path: report the path as given
+        return [replace(k, source_path=str(path)) for k in select_kernel(kernels, kernel, source)]
     if suffix in VULKAN_SUFFIXES:
         from gcnsim.compile.vulkan import compile_vulkan   # colleague V's front end; imported only when needed
         return compile_vulkan(source, resolved, entry=kernel, defines=parsed_defines, include_dirs=dirs,

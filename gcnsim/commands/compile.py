@@ -1,0 +1,110 @@
+"""`gcnsim compile SOURCE`: compile with a real compiler, print each kernel's resources (and its ISA)."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from gcnsim.compile import CompiledKernel, add_compile_arguments, cache, compile_with_options, options_from_args
+from gcnsim.errors import BadInput
+from gcnsim.jsonout import dumps, envelope
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("source", metavar="SOURCE", help="a .cl (OpenCL C), .comp/.glsl (GLSL) or .hlsl file")
+    add_compile_arguments(parser)
+    parser.add_argument("--isa", action="store_true",
+                        help="print the ISA listing (annotated with live VGPR/SGPR counts where available)")
+    parser.add_argument("--json", action="store_true", help="print one JSON document with every field")
+
+
+def run(args: argparse.Namespace) -> int:
+    options = options_from_args(args)
+    target = _load_target(options.target)
+    hits_before = cache.stats["hits"]
+    kernels = compile_with_options(args.source, options, target)
+    cached = cache.stats["hits"] > hits_before
+    if args.json:
+        print(dumps(_document(args.source, target, kernels, cached, args.isa)))
+        return 0
+    for index, kernel in enumerate(kernels):
+        if index:
+            print()
+        print(summary(kernel))
+        if args.isa:
+            print()
+            print(isa_listing(kernel))
+    if cached and sys.stderr.isatty():
+        print("(from the compile cache)", file=sys.stderr)
+    return 0
+
+
+def _load_target(name: str):
+    from gcnsim.targets import load_target
+    return load_target(name)
+
+
+def _document(source: str, target, kernels: list[CompiledKernel], cached: bool, with_listing: bool) -> dict:
+    from gcnsim.targets import target_config
+    rows = []
+    for kernel in kernels:
+        row = {"kernel": kernel.name, **_fields(kernel)}
+        if with_listing:
+            row["isa_listing"] = isa_listing(kernel)
+        rows.append(row)
+    return envelope({"target_config": target_config(target), "source": source, "target": target.name,
+                     "cached": cached, "kernels": rows})
+
+
+def _fields(kernel: CompiledKernel) -> dict:
+    from dataclasses import fields
+    return {f.name: getattr(kernel, f.name) for f in fields(kernel)}
+
+
+def summary(kernel: CompiledKernel) -> str:
+    """A few readable lines: who compiled what for which GPU, the resources, the arguments."""
+    lines = [f"{kernel.name}  ({kernel.source_path} for {kernel.target} = {kernel.mcpu}; {kernel.isa_source})"]
+    occupancy = "-" if kernel.compiler_waves_per_simd is None else f"{kernel.compiler_waves_per_simd} waves/SIMD"
+    vgpr_word = "GPRs (128-bit)" if "VLIW" in kernel.isa_source else "VGPRs"
+    lines.append(f"  {vgpr_word} {kernel.vgprs}   SGPRs {kernel.sgprs}   LDS {kernel.lds_bytes} B   "
+                 f"scratch {kernel.scratch_bytes} B/work-item   code {kernel.code_bytes} B")
+    lines.append(f"  spills: {kernel.vgpr_spills} VGPRs, {kernel.sgpr_spills} SGPRs   compiler occupancy: {occupancy}")
+    if kernel.reqd_work_group_size:
+        lines.append("  reqd_work_group_size: " + "x".join(str(n) for n in kernel.reqd_work_group_size))
+    if kernel.kernel_args:
+        lines.append("  args: " + ", ".join(_arg_text(a) for a in kernel.kernel_args))
+    return "\n".join(lines)
+
+
+def _arg_text(arg) -> str:
+    space = arg.get("address_space", "")
+    access = arg.get("access", "none")
+    prefix = f"{access} " if access not in ("", "none") else (f"__{space} " if space in ("global", "constant",
+                                                                                          "local") else "")
+    offset = f" @{arg['offset_bytes']}" if "offset_bytes" in arg else ""
+    return f"{prefix}{arg.get('type', '?')} {arg.get('name', '?')}{offset}"
+
+
+def isa_listing(kernel: CompiledKernel) -> str:
+    """The listing with live-register counts from gcnsim.isa when it can render one; else the plain ISA."""
+    if "VLIW" in kernel.isa_source:
+        return kernel.isa_text.rstrip("\n")
+    renderer = _listing_renderer()
+    if renderer is None:
+        return kernel.isa_text.rstrip("\n")
+    try:
+        return renderer(kernel).rstrip("\n")
+    except BadInput:
+        raise
+    except Exception as err:   # the analysis is another stage's: never lose the ISA because of it
+        return f"; (live-register annotation unavailable: {type(err).__name__}: {err})\n" + kernel.isa_text.rstrip()
+
+
+def _listing_renderer():
+    try:
+        from gcnsim.isa import listing
+    except ImportError:
+        return None
+    for name in ("render_kernel", "render_listing", "render"):
+        if callable(getattr(listing, name, None)):
+            return getattr(listing, name)
+    return None
