@@ -1,0 +1,27 @@
+// ALU-bound microbenchmark: ACC independent multiply-add chains, unrolled so the ISA is straight-line.
+// With f32 denormals flushed (preserve-sign) bonaire emits full-rate v_mac_f32 (2 flops per lane).
+#ifndef ACC
+#define ACC 8
+#endif
+#ifndef ITERS
+#define ITERS 32
+#endif
+__kernel void valu_fma(__global float *out, float a, float b)
+{
+    float acc[ACC];
+    float x = (float)get_global_id(0);
+#pragma unroll
+    for (int k = 0; k < ACC; ++k)
+        acc[k] = x + (float)k;
+#pragma unroll
+    for (int i = 0; i < ITERS; ++i) {
+#pragma unroll
+        for (int k = 0; k < ACC; ++k)
+            acc[k] = acc[k] * a + b;
+    }
+    float sum = 0.0f;
+#pragma unroll
+    for (int k = 0; k < ACC; ++k)
+        sum += acc[k];
+    out[get_global_id(0)] = sum;
+}
