@@ -217,6 +217,15 @@ LLVM16_SGPR_TABLE = {
 }
 LLVM16_GFX6_LDS_BYTES = 32768    # FeatureLocalMemorySize32768 on Southern Islands (hardware: 64 KiB per CU)
 LLVM16_DEFAULT_GROUP_SIZE = 256  # clang's amdgpu-flat-work-group-size "1,256" without reqd_work_group_size
+# getMaxWavesPerEU / getMaxWorkGroupsPerCU: the same on every GFX6-9 GPU (Mesa: Polaris10-VegaM have 8 slots).
+LLVM16_WAVE_LIMITS = {"wave_slots_per_simd": 10, "max_waves": 40, "max_single_wave_workgroups": 40,
+                      "max_workgroups": 16}
+
+
+def _llvm16_view(target: Target) -> Target:
+    """The target as LLVM 16 sees it: its fixed wave limits instead of the chip's."""
+    from dataclasses import replace
+    return replace(target, cu=replace(target.cu, **LLVM16_WAVE_LIMITS))
 
 
 
@@ -249,8 +258,11 @@ def _llvm16_by_lds(target: Target, lds_bytes: int, group_size: int, *, gfx6_32k:
 
 
 def llvm16_occupancy(target: Target, vgprs: int, sgprs: int, lds_bytes: int, group_size: int, *,
-                     sgpr_table: bool = True, gfx6_32k: bool = True, granule: bool = False) -> int:
+                     sgpr_table: bool = True, gfx6_32k: bool = True, granule: bool = False,
+                     wave_limits: bool = True) -> int:
     """LLVM 16's `; Occupancy:` for these resources and its assumed maximum group size."""
+    if wave_limits:
+        target = _llvm16_view(target)
     by_v = _by_registers(target.vgpr.per_lane, vgprs, target.vgpr.granule, target.cu.wave_slots_per_simd)
     by_s = (_llvm16_by_sgprs(target, sgprs) if sgpr_table else
             _by_registers(target.sgpr.total_per_simd, sgprs, target.sgpr.granule, target.cu.wave_slots_per_simd))
@@ -286,8 +298,9 @@ def llvm16_model(target: Target, occ: Occupancy, compiler_group_size: int) -> Co
         "llvm16-sgpr-table": lambda: llvm16_occupancy(*args, compiler_group_size, sgpr_table=False),
         "llvm16-gfx6-lds-32k": lambda: llvm16_occupancy(*args, compiler_group_size, gfx6_32k=False),
         "llvm16-no-lds-granule": lambda: llvm16_occupancy(*args, compiler_group_size, granule=True),
+        "llvm16-wave-slots": lambda: llvm16_occupancy(*args, compiler_group_size, wave_limits=False),
     }
-    llvm_lds = lambda **kw: _llvm16_by_lds(target, occ.lds_bytes, compiler_group_size, **kw)
+    llvm_lds = lambda **kw: _llvm16_by_lds(_llvm16_view(target), occ.lds_bytes, compiler_group_size, **kw)  # noqa: E731
     reasons = {
         "llvm16-assumed-group-size":
             f"LLVM 16 assumes workgroups of up to {compiler_group_size} work-items (clang's default without "
@@ -302,6 +315,9 @@ def llvm16_model(target: Target, occ: Occupancy, compiler_group_size: int) -> Co
             f"LLVM 16 does not round {occ.lds_bytes} bytes of LDS up to the {target.lds.granule_bytes}-byte granule "
             f"({occ.lds_allocated_bytes} allocated): {llvm_lds(granule=False)} waves from LDS instead of "
             f"{llvm_lds(granule=True)}",
+        "llvm16-wave-slots":
+            f"LLVM 16 assumes {LLVM16_WAVE_LIMITS['wave_slots_per_simd']} wave slots per SIMD on every GFX6-9 GPU; "
+            f"{target.name} has {target.cu.wave_slots_per_simd}",
     }
     return _differences("llvm", "LLVM 16", predicted, occ.waves_per_simd, fixes, reasons)
 
@@ -337,8 +353,11 @@ def _differences(compiler, model, predicted, hardware, fixes, reasons) -> Compil
 def occupancy_note(occ: Occupancy, model: CompilerModel, reported: int | None) -> str:
     """Why the compiler's own figure differs from the hardware rule ("" when they agree)."""
     who = model.model
-    if reported is None:
-        return f"the compiler printed no occupancy; its model ({who}) gives {model.waves_per_simd}"
+    if reported is None:   # --vgprs mode, or a compiler that printed nothing: say what its formula would print
+        if model.waves_per_simd == occ.waves_per_simd:
+            return ""
+        return (f"{who} would print {model.waves_per_simd}, the hardware rule gives {occ.waves_per_simd}: "
+                + "; ".join(model.reasons))
     if reported != model.waves_per_simd:
         return (f"UNEXPLAINED: the compiler printed {reported} waves/SIMD, its model ({who}) gives "
                 f"{model.waves_per_simd}; the hardware rule gives {occ.waves_per_simd} (please report)")
