@@ -54,7 +54,7 @@ def _split_comment(line: str) -> tuple[str, str]:
     return line, ""
 
 
-def _directive(body: str, st: _State) -> None:
+def _directive(body: str, comment: str, st: _State) -> None:
     m = _FILE.match(body)
     if m:
         name = m.group(3) or m.group(2)
@@ -63,7 +63,11 @@ def _directive(body: str, st: _State) -> None:
     m = _LOC.match(body)
     if m:
         file_no, line_no = int(m.group(1)), int(m.group(2))
-        st.source_line = f"{st.files.get(file_no, f'file{file_no}')}:{line_no}" if line_no else None
+        name = st.files.get(file_no)
+        if name is None:   # a kernel cut out of the .s loses the .file table; LLVM's comment names the file
+            cm = re.match(r"^\s*([^\s:]+):\d+", comment)
+            name = cm.group(1).rsplit("/", 1)[-1] if cm else f"file{file_no}"
+        st.source_line = f"{name}:{line_no}" if line_no else None
 
 
 def _lookup(opcode: str, st: _State, line_no: int, text: str) -> tuple[OpInfo, str]:
@@ -227,7 +231,7 @@ def _parse_line(raw: str, line_no: int, st: _State, rows: list, labels: dict) ->
     if not body:
         return
     if body.startswith("."):
-        _directive(body, st)
+        _directive(body, comment, st)
         return
     opcode_m = re.match(r"(\S+)(.*)$", body)
     opcode, args = opcode_m.group(1).lower(), opcode_m.group(2)
@@ -266,7 +270,7 @@ def parse_program(text: str, *, kernel: str, generation: str) -> Program:
     first, last = kernel_region(text, kernel)
     for raw in lines[:first]:            # .file directives come before the function
         if raw.strip().startswith(".file"):
-            _directive(raw.strip(), st)
+            _directive(raw.strip(), "", st)
     rows: list[dict] = []
     labels: dict[str, int] = {}
     for line_no in range(first, last):
@@ -280,14 +284,23 @@ def parse_program(text: str, *, kernel: str, generation: str) -> Program:
     return _assemble(rows, labels, kernel, gen)
 
 
+def _label_key(name: str) -> str:
+    """'.LBB0_2' and 'BB0_2' name the same block (LLVM's and ACO's spelling)."""
+    return re.sub(r"^\.?L?(?=BB)", "", name)
+
+
 def _assemble(rows: list[dict], labels: dict, kernel: str, generation: str) -> Program:
+    aliases = {_label_key(name): name for name in labels}
     address = 0
     instructions = []
     for index, row in enumerate(rows):
         instructions.append(Instruction(index=index, address=address, **row))
         address += row["size_bytes"]
-    for ins in instructions:
-        if ins.branch_target is not None and ins.branch_target not in labels:
+    for n, ins in enumerate(instructions):
+        target = ins.branch_target
+        if target is not None and target not in labels and _label_key(target) in aliases:
+            instructions[n] = dataclasses.replace(ins, branch_target=aliases[_label_key(target)])
+        elif target is not None and target not in labels:
             raise IsaParseError(f"branch to unknown label {ins.branch_target!r}", kernel=kernel, line=ins.line,
                                 text=ins.text, opcode=ins.opcode)
     instructions_t = tuple(instructions)
