@@ -111,7 +111,7 @@ def _included_text(text: str, options: tuple[str, ...]) -> str:
 
 def _name_file(log: str, path: Path) -> str:
     """PoCL names the main file '<source>' or 'input.cl' in its log; name the real file instead."""
-    return re.sub(r"(<source>|input\.cl|/tmp/\S+?\.cl)(?=:\d+)", str(path), log)
+    return re.sub(r"(<source>|input\.cl|\S*tempfile_\w+\.cl|/tmp/\S+?\.cl)(?=:\d+)", str(path), log)
 
 
 def run_launch(source_path: Path | str, launch: Launch, *, defines: Mapping[str, object] | None = None,

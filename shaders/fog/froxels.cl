@@ -1,0 +1,55 @@
+/* Volumetric fog step 2: density and in-scattered light of every froxel (cell of the frustum-aligned volume).
+ * Output froxels[z][y][x] = (density * incoming light (rgb), density); grid = volume size (x, y, slices).
+ * fog_density_lighting is the talk's fused pass (less bandwidth); fog_density + fog_lighting are the split
+ * variant (decoupled: density could come from art or particles). Define SHADOW_PCF16 for 16-tap PCF on the raw
+ * cascades instead of the blurred ESM. Lighting: ESM-shadowed sun with the two-colour phase gradient, a constant
+ * ambient term and a list of point lights. */
+#include "fog/fog_common.h"
+
+#ifdef SHADOW_PCF16
+#define SHADOW_ARGS __read_only image2d_t shadow
+#define SUN_SHADOW(k, ls) sun_shadow(shadow, k, ls, shadow_params)
+#else
+#define SHADOW_ARGS __read_only image2d_t shadow, sampler_t shadow_sampler
+#define SUN_SHADOW(k, ls) sun_shadow(shadow, shadow_sampler, k, ls, shadow_params)
+#endif
+
+#define CAMERA_ARGS float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 cam_up
+#define LIGHTING_ARGS SHADOW_ARGS, __constant float4 *cascades, __constant float4 *lights, int num_lights, \
+    CAMERA_ARGS, float4 light_right, float4 light_up, float4 light_fwd, float4 shadow_params, \
+    float4 sun_colour, float4 phase_towards, float4 phase_away, float4 ambient
+
+/* This work-item's cell: its index, view ray (view depth 1), view depth and world position. */
+#define FROXEL_CELL \
+    int x = get_global_id(0), y = get_global_id(1), z = get_global_id(2); \
+    int width = get_global_size(0), height = get_global_size(1), slices = get_global_size(2); \
+    int cell = (z * height + y) * width + x; \
+    float3 ray = froxel_ray(x, y, width, height, cam_fwd, cam_right, cam_up); \
+    float view_depth = slice_depth((z + 0.5f) / slices, cam_pos.w, cam_fwd.w); \
+    float3 world = cam_pos.xyz + ray * view_depth;
+
+#define IN_SCATTER(density) \
+    int k = cascade_of(view_depth, cascades); \
+    float3 ls = light_space(world, k, cascades, light_right, light_up, light_fwd); \
+    float3 light = sun_colour.xyz * (SUN_SHADOW(k, ls) * phase_gradient(ray, light_fwd, phase_towards, phase_away)) \
+                   + ambient.xyz + point_lights(world, lights, num_lights); \
+    froxels[cell] = (float4)(light * (density), (density));
+
+__kernel void fog_density_lighting(__global float4 *froxels, __global const int *perm, float4 fog, float4 wind,
+                                   LIGHTING_ARGS) {
+    FROXEL_CELL
+    float density = density_at(world, fog, wind, perm);
+    IN_SCATTER(density)
+}
+
+__kernel void fog_density(__global float *density, __global const int *perm, float4 fog, float4 wind,
+                          CAMERA_ARGS) {
+    FROXEL_CELL
+    density[cell] = density_at(world, fog, wind, perm);
+}
+
+__kernel void fog_lighting(__global float4 *froxels, __global const float *density, LIGHTING_ARGS) {
+    FROXEL_CELL
+    float cell_density = density[cell];
+    IN_SCATTER(cell_density)
+}
