@@ -1,0 +1,51 @@
+"""gcnsim report [--out DIR]: the optimisation review of the whole suite (the main job, `make report`)."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..errors import BadInput
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--out", default="reports", help="output folder (default: reports)")
+    parser.add_argument("--targets", help="comma-separated targets (default: the console targets)")
+    parser.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
+
+
+def run(args) -> int:
+    from ..report.review import CONSOLE_TARGETS, ReviewOptions, build_review
+    from ..targets import load_target
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as err:
+        raise BadInput(f"--out {out}: cannot write there ({err.strerror})") from None
+    targets = tuple(t.strip() for t in args.targets.split(",")) if args.targets else CONSOLE_TARGETS
+    for name in targets:
+        load_target(name)  # unknown names: BadInput listing the valid ones
+    if args.jobs is not None and args.jobs < 1:
+        raise BadInput(f"--jobs must be at least 1, got {args.jobs}")
+    index = build_review(ReviewOptions(out_dir=out, targets=targets, jobs=args.jobs), progress=_progress())
+    print(f"wrote {index}")
+    return 0
+
+
+def _progress():
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+    bars = {}
+
+    def update(stage: str, done: int, total: int) -> None:
+        bar = bars.get(stage)
+        if bar is None:
+            bar = bars[stage] = tqdm(total=total, desc=stage, file=sys.stderr, leave=False)
+        bar.n = done
+        bar.refresh()
+        if done >= total:
+            bar.close()
+    return update
