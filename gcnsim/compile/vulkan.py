@@ -50,14 +50,19 @@ def compile_vulkan(path: str | Path, target: Any, *, entry: str | None = None, d
     resolved = resolve_target(target)
     family = _radv_family(resolved)
     language = "hlsl" if source.suffix.lower() == ".hlsl" else "glsl"
-    entry_point = _entry_point(source, language, entry)
     parsed = parse_defines(defines)
     dirs = tuple(str(d) for d in include_dirs)
-    key = cache.make_key(source_path=source, include_dirs=dirs, defines=parsed, flags=(language, entry_point),
+    return [kernel for entry_point in _entry_points(source, language, entry)
+            for kernel in _cached_compile(source, resolved, family, language, entry_point, parsed, dirs, compiler)]
+
+
+def _cached_compile(source: Path, target: Any, family: str, language: str, entry: str, defines, dirs,
+                    compiler: str) -> list[CompiledKernel]:
+    key = cache.make_key(source_path=source, include_dirs=dirs, defines=defines, flags=(language, entry),
                          mcpu=family, compiler=f"radv-{compiler}", compiler_version=_toolchain_stamp(),
-                         extra=(getattr(resolved, "name", str(resolved)), cache.file_digest(__file__),
+                         extra=(getattr(target, "name", str(target)), cache.file_digest(__file__),
                                 cache.file_digest(WORKER)))
-    build = lambda: [_compile(source, resolved, family, language, entry_point, parsed, dirs, compiler)]  # noqa: E731
+    build = lambda: [_compile(source, target, family, language, entry, defines, dirs, compiler)]  # noqa: E731
     return cache.cached(key, build)
 
 
@@ -74,7 +79,7 @@ def _compile(source: Path, target: Any, family: str, language: str, entry: str, 
         exe = run_worker(request, family, compiler, tmp)["executables"][0]
         commands.append(tuple(_worker_env_line(family, compiler)) + (sys.executable, str(WORKER)))
         isa_text, isa_source = _assembly(exe, compiler, family, str(getattr(target, "generation", "")))
-        if isa_source.startswith("RADV LLVM"):   # ACO printed nothing on GFX6/7: same SPIR-V through LLVM
+        if not isa_text:   # ACO printed nothing on GFX6/7: the same SPIR-V through RADV's LLVM backend
             llvm_exe = run_worker(request, family, "llvm", tmp)["executables"][0]
             isa_text = _clean_assembly(llvm_exe["representations"].get("Assembly", ""))
             commands.append(tuple(_worker_env_line(family, "llvm")) + (sys.executable, str(WORKER)))
@@ -102,13 +107,24 @@ def _radv_family(target: Any) -> str:
     return str(family)
 
 
-def _entry_point(source: Path, language: str, entry: str | None) -> str:
-    if language == "hlsl":
-        return entry or "main"
-    if entry not in (None, "main", source.stem):
-        raise BadInput(f"{source}: a GLSL compute shader has one entry point, main(); --kernel {entry!r} does "
-                       f"not apply (it selects the entry point of an HLSL file)")
-    return "main"
+_NUMTHREADS_ENTRY = re.compile(r"\[\s*numthreads\s*\([^)]*\)\s*\]\s*(?:\[[^\]]*\]\s*)*\w+\s+(\w+)\s*\(")
+_COMMENTS = re.compile(r"//[^\n]*|/\*.*?\*/", re.DOTALL)
+
+
+def _entry_points(source: Path, language: str, entry: str | None) -> list[str]:
+    """GLSL: main. HLSL: `entry`, else every function marked [numthreads(...)] in the file (else main)."""
+    if language == "glsl":
+        if entry not in (None, "main", source.stem):
+            raise BadInput(f"{source}: a GLSL compute shader has one entry point, main(); --kernel {entry!r} does "
+                           f"not apply (it selects the entry point of an HLSL file)")
+        return ["main"]
+    found = _NUMTHREADS_ENTRY.findall(_COMMENTS.sub("", source.read_text(errors="replace")))
+    if entry is None:
+        return found or ["main"]
+    if found and entry not in found:
+        raise BadInput(f"{source}: no entry point named {entry!r}; [numthreads] entry points in this file: "
+                       f"{', '.join(found)}")
+    return [entry]
 
 
 # ---------------------------------------------------------------- glslang, spirv-val, spirv-cross
@@ -338,9 +354,13 @@ def _assembly(exe: dict, compiler: str, family: str, generation: str) -> tuple[s
                 f"text is RADV's LLVM backend's code for the same SPIR-V; the statistics are ACO's")
 
 
+_LOCAL_LABEL_USE = re.compile(r"(?<=[\s,])\.L(BB\d+_\d+)\b")
+
+
 def _clean_assembly(text: str) -> str:
-    """RADV's text, minus blank trailing lines; encodings stay as `;` comments."""
-    lines = [line.rstrip() for line in text.splitlines()]
+    """RADV's text, minus blank trailing lines; encodings stay as `;` comments. RADV's LLVM text defines labels
+    as `BB0_2:` but branches to `.LBB0_2`: the branches are renamed to the labels as printed."""
+    lines = [_LOCAL_LABEL_USE.sub(r"\1", line.rstrip()) for line in text.splitlines()]
     while lines and not lines[-1]:
         lines.pop()
     return "\n".join(lines) + "\n" if lines else ""
@@ -349,7 +369,7 @@ def _clean_assembly(text: str) -> str:
 # ---------------------------------------------------------------- SGPR breakdown
 
 _SRANGE = r"s\[(\d+):(\d+)\]"
-_LOAD = re.compile(r"^\s*s_load_dwordx(4|8)\s+" + _SRANGE)
+_LOAD = re.compile(r"^\s*s_load_dwordx(4|8|16)\s+" + _SRANGE)
 _MIMG = re.compile(r"^\s*image_\w+\s+[^;]*?" + _SRANGE + r"(?:\s*,\s*" + _SRANGE + ")?")
 _BUFFER_USE = re.compile(r"^\s*(?:t?buffer_\w+|s_buffer_\w+)\s+[^,;]+,[^;]*?" + _SRANGE)   # skips operand 0
 
@@ -377,22 +397,21 @@ def sgpr_breakdown(reflection: dict, isa_text: str, sgprs: int) -> dict[str, flo
 
 
 def _loaded_descriptors(isa_text: str) -> dict[str, int]:
-    """Walk the ISA once: each descriptor-sized s_load gets the kind of the first instruction reading its range."""
-    pending: dict[tuple[int, int], int] = {}     # destination range -> width, waiting for its first use
+    """Walk the ISA once, per SGPR: each register an s_load_dwordx4/x8/x16 writes counts for the kind of the first
+    instruction that reads it as a descriptor (an x8 load may fetch two adjacent 4-dword buffer descriptors)."""
+    pending: set[int] = set()                   # SGPRs loaded by a descriptor-sized s_load, not yet used
     counts = {"image_descriptors": 0, "sampler_descriptors": 0, "buffer_descriptors": 0, "other_loads": 0}
     for line in isa_text.splitlines():
-        uses = _uses(line)
-        for rng, kind in uses:
-            width = pending.pop(rng, None)
-            if width is not None:
-                counts[kind] += width
+        for (lo, hi), kind in _uses(line):
+            used = pending.intersection(range(lo, hi + 1))
+            counts[kind] += len(used)
+            pending -= used
         load = _LOAD.match(line)
         if load:
-            rng = (int(load.group(2)), int(load.group(3)))
-            if rng in pending:                     # overwritten before any use
-                counts["other_loads"] += pending.pop(rng)
-            pending[rng] = int(load.group(1))
-    counts["other_loads"] += sum(pending.values())
+            written = set(range(int(load.group(2)), int(load.group(3)) + 1))
+            counts["other_loads"] += len(pending & written)   # overwritten before any use
+            pending |= written
+    counts["other_loads"] += len(pending)
     return counts
 
 

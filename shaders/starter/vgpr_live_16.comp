@@ -1,0 +1,5 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// 16 floats live across a loop (see live_values.glsl): one rung of the occupancy ladder (VGPR limiter).
+#define PER 4
+#include "live_values.glsl"
