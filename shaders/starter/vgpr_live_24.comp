@@ -1,5 +1,5 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// 24 floats live across a loop (see live_values.glsl): one rung of the occupancy ladder (VGPR limiter).
+// 24 floats live across a loop (see live_values.inc): one rung of the occupancy ladder (VGPR limiter).
 #define PER 6
-#include "live_values.glsl"
+#include "live_values.inc"

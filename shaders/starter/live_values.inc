@@ -1,3 +1,4 @@
+// (An include file, not a shader: hence .inc, so tools that compile every .glsl leave it alone.)
 // Shared body of the vgpr_live_<N>.comp shaders: N = 4 * PER floats per work-item, loaded into four arrays,
 // stay live across a loop whose trip count is only known at run time, so the compiler must hold all of them
 // in VGPRs at once. PER (set by the including file) thus sets the VGPR count and the occupancy level.
