@@ -54,11 +54,12 @@ def result_document(result) -> dict:
 
 def _print_table(doc: dict) -> None:
     print(f"{doc['effect']} (variant {doc['variant']}, size {doc['size']}): reference check {doc['reference_check']}")
-    print(f"  {'pass':<16} {'grid':<16} {'group':<10} {'max_abs_err':>12} {'bad':>8} {'PoCL s':>8}  check")
+    print(f"  {'pass':<16} {'grid':<16} {'group':<10} {'max_abs_err':>11} {'max_rel_err':>11} {'bad':>7} "
+          f"{'PoCL s':>7}  check")
     for p in doc["passes"]:
         grid = "x".join(map(str, p["launch"]["global"]))
         group = "x".join(map(str, p["launch"]["local"]))
-        print(f"  {p['name']:<16} {grid:<16} {group:<10} {p['max_abs_err']:>12.3g} {p['bad_fraction']:>8.2%} "
-              f"{p['pocl_seconds']:>8.3f}  {p['reference_check']}")
+        print(f"  {p['name']:<16} {grid:<16} {group:<10} {p['max_abs_err']:>11.3g} {p['max_rel_err']:>11.3g} "
+              f"{p['bad_fraction']:>7.2%} {p['pocl_seconds']:>7.3f}  {p['reference_check']}")
     for path in doc["outputs"]:
         print(f"  wrote {path}")
