@@ -1,0 +1,152 @@
+"""Functional emulator of GCN machine code (GFX6/GFX7/GFX8) as clang-16 emits it for the `amdgcn--` triple.
+
+    result = emulate(compiled_kernel, launch)           # Program parsed from compiled_kernel.isa_text
+    result.outputs["dst"]                               # final contents of every buffer argument
+    result.trace                                        # gcnsim.emu.trace.DispatchTrace for the timing model
+
+Faults (out-of-bounds accesses, runaway waves) raise KernelFailure with a report; opcodes the emulator does
+not implement raise UnsupportedInstruction naming the opcode, the kernel and the line."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcnsim.compile.kernel import CompiledKernel
+from gcnsim.errors import BadInput
+from gcnsim.isa.instruction import Program
+from gcnsim.launch import BufferArg, Launch
+
+from . import abi, rodata
+from .executor import CODE_BASE, BatchEnv, EmulatorFault, RunawayWave, run_batch
+from .memory import FlatMemory
+from .prepare import UnsupportedInstruction
+from .state import WaveState
+from .trace import DispatchTrace
+
+DEFAULT_MAX_INSTRUCTIONS = 1_000_000     # per wave
+BATCH_WAVES = 2048                       # waves stepped together (memory: VGPRs x 64 lanes x 4 bytes each)
+
+__all__ = ["emulate", "EmulationResult", "EmulatorFault", "RunawayWave", "UnsupportedInstruction",
+           "DEFAULT_MAX_INSTRUCTIONS"]
+
+
+@dataclass(frozen=True)
+class EmulationResult:
+    outputs: dict                  # argument name -> final numpy array (buffers)
+    trace: DispatchTrace | None
+    wave_instructions: int         # executed instructions summed over waves
+    waves: int
+    seconds: float
+
+
+class _Run:
+    """Dispatch-wide state shared by the batches."""
+
+    def __init__(self, kernel: CompiledKernel, program: Program, launch: Launch, record: bool):
+        self.kernel, self.program, self.launch, self.record = kernel, program, launch, record
+        self.compiled = [None] * len(program.instructions)
+        self.memory = FlatMemory()
+        self.symbols: dict[str, int] = {}
+        self.got: dict[str, int] = {}
+        self.local_offsets, self.lds_bytes = abi.local_offsets(kernel, launch)
+
+    def relocate(self, ins, symbol: str, kind: str, half: str, addend: int) -> int:
+        if symbol not in self.symbols:
+            raise BadInput(f"kernel {self.program.kernel}, line {ins.line}: symbol {symbol} has no data in the "
+                           f"compiled module")
+        target = self.got[symbol] if kind.startswith("got") else self.symbols[symbol]
+        literal_address = CODE_BASE + ins.address + 4
+        value = (target + addend - literal_address) & 0xFFFFFFFFFFFFFFFF
+        return value & 0xFFFFFFFF if half == "lo" else value >> 32
+
+
+def emulate(kernel: CompiledKernel, launch: Launch, program: Program | None = None, *,
+            max_instructions: int = DEFAULT_MAX_INSTRUCTIONS, record: bool = True,
+            batch_waves: int = BATCH_WAVES, progress=None) -> EmulationResult:
+    if program is None:
+        from gcnsim.isa import program_from_kernel
+        program = program_from_kernel(kernel)
+    started = time.perf_counter()
+    res = abi.ProgramResources.from_kernel(kernel)
+    _check_supported(kernel, res, launch)
+    run = _Run(kernel, program, launch, record)
+    addresses = _lay_out_memory(run, kernel, launch)
+    local = _padded(launch.local_size)
+    groups = _padded(launch.num_groups)
+    group_size = int(np.prod(local))
+    waves_per_group = -(-group_size // 64)
+    total_groups = int(np.prod(groups))
+    per_batch = max(1, batch_waves // waves_per_group)
+    traces, executed = [], 0
+    for first in range(0, total_groups, per_batch):
+        linear = np.arange(first, min(first + per_batch, total_groups))
+        ids = np.stack([linear % groups[0], (linear // groups[0]) % groups[1], linear // (groups[0] * groups[1])],
+                       axis=1)
+        wave_ids = np.repeat(ids, waves_per_group, axis=0)
+        st = WaveState(len(wave_ids), res.vgprs)
+        st.generation = program.generation or "gfx7"
+        st.float_flush_f32 = not res.f32_denormals
+        abi.initial_registers(st, res, addresses["kernarg"], wave_ids, waves_per_group, local)
+        env = BatchEnv(run, st, wave_ids, waves_per_group)
+        with np.errstate(all="ignore"):
+            executed += run_batch(run, st, env, max_instructions)
+        if env.recorder is not None:
+            traces.extend(env.recorder.wave_traces(wave_ids, waves_per_group))
+        if progress is not None:
+            progress(min(first + per_batch, total_groups), total_groups)
+    outputs = {}
+    for arg in launch.args:
+        if isinstance(arg, BufferArg):
+            raw = run.memory.read_back(run.buffer_allocs[arg.name])
+            outputs[arg.name] = raw.view(arg.data.dtype).reshape(arg.data.shape).copy()
+    trace = None
+    if record:
+        trace = DispatchTrace(kernel=kernel.name, global_size=tuple(launch.global_size),
+                              local_size=tuple(launch.local_size), waves_per_group=waves_per_group,
+                              waves=tuple(traces),
+                              buffer_placement={a.name: a.placement for a in launch.args if isinstance(a, BufferArg)},
+                              buffer_ranges={n: (a.base, a.size_bytes) for n, a in run.buffer_allocs.items()})
+    return EmulationResult(outputs=outputs, trace=trace, wave_instructions=executed,
+                           waves=total_groups * waves_per_group, seconds=time.perf_counter() - started)
+
+
+def _padded(values) -> tuple[int, int, int]:
+    values = tuple(int(v) for v in values)
+    return values + (1,) * (3 - len(values))
+
+
+def _check_supported(kernel: CompiledKernel, res: abi.ProgramResources, launch: Launch) -> None:
+    if res.scratch_enabled or kernel.scratch_bytes:
+        raise UnsupportedInstruction(f"kernel {kernel.name} uses scratch (private) memory ({kernel.scratch_bytes} "
+                                     f"bytes per work-item), which the emulator does not model yet")
+    if res.user_sgprs != 2:
+        raise UnsupportedInstruction(f"kernel {kernel.name}: {res.user_sgprs} user SGPRs; the emulator knows the "
+                                     f"amdgcn-- layout with 2 (the kernel-argument pointer)")
+    for g, l in zip(launch.global_size, launch.local_size):
+        if l <= 0 or g % l:
+            raise BadInput(f"launch of {launch.kernel}: global size {launch.global_size} is not a multiple of "
+                           f"local size {launch.local_size}")
+
+
+def _lay_out_memory(run: _Run, kernel: CompiledKernel, launch: Launch) -> dict[str, int]:
+    mem = run.memory
+    run.buffer_allocs = {}
+    addresses: dict[str, int] = {}
+    for arg in launch.args:
+        if isinstance(arg, BufferArg):
+            alloc = mem.allocate(arg.name, arg.data, "global")
+            run.buffer_allocs[arg.name] = alloc
+            addresses[arg.name] = alloc.base
+    for name, data in rodata.module_data(kernel).items():
+        run.symbols[name] = mem.allocate(name, data, "constant").base
+    if run.symbols:
+        names = sorted(run.symbols)
+        table = np.array([run.symbols[n] for n in names], dtype="<u8")
+        got = mem.allocate("got", table.tobytes(), "constant").base
+        run.got = {n: got + 8 * i for i, n in enumerate(names)}
+    kernarg = abi.build_kernarg(kernel, launch, addresses, run.local_offsets)
+    addresses["kernarg"] = mem.allocate("kernarg", kernarg, "constant").base
+    mem.finalize()
+    return addresses
