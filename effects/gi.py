@@ -1,0 +1,560 @@
+"""Deferred normalized irradiance probes (AC4 talk): bake one bounce of unit sunlight per probe and time of day into
+normalised sector textures (cubemap capture + convolution to the basis), then a per-frame ambient pass that blends
+two key-framed hours, de-normalises by the weather preset's light, fades out with height above the probe and adds
+the sky's ambient cube and AO. Kernels: shaders/gi/gi.cl. Texture layout: docs/effects-ssr-gi-rain.md.
+
+The bake is offline in the game and cached here (gcnsim.paths.cache_dir()/gi, keyed by a hash of every bake input
+and the kernel source): a plan holds only the per-frame `runtime` pass unless the variant `rebake` asks for the
+bake passes, which then run on PoCL and are checked against their references like any pass. A bake that is not
+cached yet is run (and checked) while the plan is built.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import sys
+
+import numpy as np
+
+from gcnsim import pocl
+from gcnsim.errors import BadInput, KernelFailure
+from gcnsim.paths import SHADERS_DIR, cache_dir
+
+from .base import Buffer, Effect, EffectPlan, Image, ImageSpec, Output, Panel, PassSpec, Sampler, Scalar, Tolerance
+
+SOURCE = "gi/gi.cl"
+F32 = np.float32
+PROBES, SPACING_M, SECTOR_M, CELL_M = 16, 2.0, 32.0, 0.5
+KEY_HOURS = (6, 8, 10, 12, 14, 16, 18, 20)
+NORM_SCALE = 2.0
+# small: one sector, 8x8 texels per cube face; full: the talk's 25 sectors (5x5 around the player), 4x4 per face.
+SIZES = {"small": dict(sectors=1, cube=8, steps=48, screen=(320, 180)),
+         "full": dict(sectors=5, cube=4, steps=48, screen=(1920, 1080))}
+TIME_OF_DAY_H = 16.5
+WEATHER = dict(name="sunny", light=(1.0, 0.9, 0.75), intensity=1.5,
+               cube=((0.16, 0.2, 0.28), (0.16, 0.2, 0.28), (0.15, 0.19, 0.27), (0.17, 0.21, 0.29),
+                     (0.32, 0.42, 0.6), (0.08, 0.07, 0.06)))
+
+VARIANTS = {
+    "default": "4-vector basis, bilinear Sample of the probe textures, one shared sampler",
+    "basis4": "three up-tilted HL2 vectors + a down wrap-around vector (the talk; same as default)",
+    "basis6": "cubemap basis (+-x, +-y, +-z) in two textures (the talk's proposal)",
+    "sample": "read probe textures with a bilinear sampler (same as default)",
+    "load": "integer-coordinate loads + manual bilinear (the talk's Load-vs-Sample lesson; same output)",
+    "shared-sampler": "one sampler state for every fetch (same as default)",
+    "dx9-samplers": "one sampler state per texture fetch, as a DX9 port binds them (same output, more SGPRs)",
+    "rebake": "run and check the bake passes (capture, convolve) in the plan instead of using the cache",
+}
+EXCLUSIVE = (("basis4", "basis6"), ("sample", "load"), ("shared-sampler", "dx9-samplers"))
+PASS_NAMES = ("capture", "convolve", "runtime")
+
+CAPTURE_TOL = Tolerance(max_abs=1e-4, max_rel=1e-4, max_bad_fraction=0.002)   # a march step may flip
+CONVOLVE_TOL = Tolerance(max_abs=1.0, max_bad_fraction=0.001)                   # unorm8: 1 LSB of rounding
+RUNTIME_TOL = Tolerance(max_abs=1e-4, max_rel=1e-3)                             # sampler vs manual filter
+
+
+# ---------------------------------------------------------------- the town (2.5D height field) and probes
+@functools.lru_cache(maxsize=2)
+def town(sectors: int) -> dict[str, np.ndarray]:
+    """Streets every 16 m (5 m wide), 4 m building lots of random heights and pastel colours, probes 1.5 m above
+    the ground or roof under them (the talk placed them on the nav mesh, roofs included)."""
+    cells = int(sectors * SECTOR_M / CELL_M)
+    rng = np.random.default_rng(1715)
+    lots = cells // 8
+    lot_h = rng.choice([3.5, 6.0, 8.5, 11.0, 14.0], size=(lots, lots))
+    palette = np.array([[0.85, 0.72, 0.35], [0.35, 0.55, 0.75], [0.85, 0.5, 0.55], [0.55, 0.75, 0.5],
+                        [0.9, 0.85, 0.75], [0.7, 0.45, 0.3]])
+    lot_c = palette[rng.integers(0, len(palette), size=(lots, lots))]
+    idx = np.arange(cells)
+    street = ((idx * CELL_M) % 16.0) < 5.0
+    open_ = street[:, None] | street[None, :]
+    heights = np.where(open_, 0.0, np.kron(lot_h, np.ones((8, 8))))
+    albedo = np.where(open_[..., None], np.array([0.55, 0.5, 0.42]), np.kron(lot_c, np.ones((8, 8, 1))))
+    probes = []
+    for s in range(sectors * sectors):
+        sx, sy = s % sectors, s // sectors
+        for j in range(PROBES):
+            for i in range(PROBES):
+                x, y = (sx * PROBES + i + 0.5) * SPACING_M, (sy * PROBES + j + 0.5) * SPACING_M
+                ground = heights[int(y / CELL_M), int(x / CELL_M)]
+                probes.append((x, y, ground + 1.5, ground))
+    probes = np.array(probes, np.float32)
+    ground = np.zeros((sectors * PROBES, sectors * PROBES), np.float32)
+    for s in range(sectors * sectors):
+        sx, sy = s % sectors, s // sectors
+        ground[sy * PROBES:(sy + 1) * PROBES, sx * PROBES:(sx + 1) * PROBES] = \
+            probes[s * 256:(s + 1) * 256, 3].reshape(PROBES, PROBES)
+    albedo4 = np.concatenate([albedo, np.zeros(albedo.shape[:2] + (1,))], -1)
+    return {"heights": heights.astype(np.float32), "albedo_cells": albedo4.astype(np.float32),
+            "probes": probes, "probe_ground": ground}
+
+
+def sun_direction(hour: float) -> np.ndarray:
+    """Sun rises in the east (+x) at 6, sets in the west at 20, highest (65 degrees) in the south (-y) at 13."""
+    phase = (hour - 6.0) / 14.0
+    elevation = np.radians(65.0) * np.sin(np.pi * phase) + np.radians(3.0)
+    azimuth = np.pi * phase
+    return np.array([np.cos(azimuth) * np.cos(elevation), -np.sin(azimuth) * np.cos(elevation),
+                     np.sin(elevation)])
+
+
+def sun_dirs() -> np.ndarray:
+    return np.array([np.append(sun_direction(h), 0.0) for h in KEY_HOURS], np.float32)
+
+
+# ---------------------------------------------------------------- bake references
+def _cube_dirs(cube: int) -> np.ndarray:
+    """(6 * cube * cube, 3) un-normalised directions in the kernel's face/texel order."""
+    t = np.arange(cube * cube)
+    u = ((t % cube).astype(F32) + F32(0.5)) / F32(cube) * F32(2) - F32(1)
+    v = ((t // cube).astype(F32) + F32(0.5)) / F32(cube) * F32(2) - F32(1)
+    one = np.ones_like(u)
+    faces = [(one, -u, -v), (-one, u, -v), (u, one, -v), (-u, -one, -v), (u, v, one), (u, -v, -one)]
+    return np.concatenate([np.stack(f, -1) for f in faces]).astype(F32)
+
+
+def _height_at(heights, q):
+    cells_y, cells_x = heights.shape
+    cx = np.floor(q[:, 0] / F32(CELL_M)).astype(np.int64)
+    cy = np.floor(q[:, 1] / F32(CELL_M)).astype(np.int64)
+    inside = (cx >= 0) & (cy >= 0) & (cx < cells_x) & (cy < cells_y)
+    h = heights[np.clip(cy, 0, cells_y - 1), np.clip(cx, 0, cells_x - 1)]
+    return np.where(inside, h, F32(-1)), cx, cy
+
+
+def _sun_visibility(heights, p, sun):
+    vis = np.where(sun[:, 2] > 0, F32(1), F32(0))
+    alive = sun[:, 2] > 0
+    for k in range(1, 25):
+        q = p + sun * F32(k * 1.0)
+        alive &= ~(q[:, 2] > F32(40))
+        h, _, _ = _height_at(heights, q)
+        blocked = alive & (q[:, 2] < h)
+        vis[blocked] = 0
+        alive &= ~blocked
+    return vis
+
+
+def capture_reference(r, cube: int, steps: int) -> np.ndarray:
+    heights, albedo, probes, suns = r["heights"], r["albedo_cells"], r["probes"], r["sun_dirs"]
+    d = _cube_dirs(cube)
+    length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
+    w_all = d / length[:, None]
+    n_probe, n_dir = len(probes), len(d)
+    probe = np.repeat(np.arange(n_probe), len(KEY_HOURS) * n_dir)
+    hour = np.tile(np.repeat(np.arange(len(KEY_HOURS)), n_dir), n_probe)
+    o, w, sun = probes[probe, :3], w_all[np.tile(np.arange(n_dir), n_probe * len(KEY_HOURS))], suns[hour, :3]
+    out = np.zeros((len(o), 4), F32)
+    prev = np.floor(o[:, :2] / F32(CELL_M)).astype(np.int64)
+    prev_q = o.copy()
+    alive = np.ones(len(o), bool)
+    for k in range(1, steps + 1):
+        q = o + w * F32(k * 0.5)
+        alive &= ~((q[:, 2] > F32(40)) & (w[:, 2] > 0))
+        h, cx, cy = _height_at(heights, q)
+        alive &= h >= 0
+        hit = alive & (q[:, 2] < h)
+        if hit.any():
+            _shade_hits(out, hit, q, h, w, sun, prev, prev_q, cx, cy, heights, albedo)
+        alive &= ~hit
+        prev, prev_q = np.stack([cx, cy], -1), q
+        if not alive.any():
+            break
+    return out
+
+
+def _shade_hits(out, hit, q, h, w, sun, prev, prev_q, cx, cy, heights, albedo):
+    idx = np.nonzero(hit)[0]
+    n = np.zeros((len(idx), 3), F32)
+    n[:, 2] = 1
+    wall_x = prev[idx, 0] != cx[idx]
+    wall_y = ~wall_x & (prev[idx, 1] != cy[idx])
+    n[wall_x] = np.stack([np.where(w[idx[wall_x], 0] > 0, F32(-1), F32(1)), np.zeros(wall_x.sum(), F32),
+                          np.zeros(wall_x.sum(), F32)], -1)
+    n[wall_y] = np.stack([np.zeros(wall_y.sum(), F32), np.where(w[idx[wall_y], 1] > 0, F32(-1), F32(1)),
+                          np.zeros(wall_y.sum(), F32)], -1)
+    s = sun[idx]
+    ndl = np.maximum(F32(0), n[:, 0] * s[:, 0] + n[:, 1] * s[:, 1] + n[:, 2] * s[:, 2])
+    roof = n[:, 2] > 0
+    p = np.where(roof[:, None], np.stack([q[idx, 0], q[idx, 1], h[idx] + F32(0.3)], -1),
+                 np.stack([prev_q[idx, 0], prev_q[idx, 1], q[idx, 2]], -1)).astype(F32)
+    vis = np.where(ndl > 0, _sun_visibility(heights, p, s), F32(0))
+    out[idx, :3] = albedo[cy[idx], cx[idx], :3] * (ndl * vis)[:, None]
+
+
+def basis_vectors(basis: int) -> np.ndarray:
+    if basis == 4:
+        return np.array([[0.81649658, 0.0, 0.57735027], [-0.40824829, 0.70710678, 0.57735027],
+                         [-0.40824829, -0.70710678, 0.57735027], [0.0, 0.0, -1.0]], F32)
+    return np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], F32)
+
+
+def convolve_reference(r, cube: int, basis: int, sectors: int) -> dict[str, np.ndarray]:
+    d = _cube_dirs(cube)
+    len2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
+    length = np.sqrt(len2)
+    solid = F32(4) / (F32(cube * cube) * len2 * length)
+    w = d / length[:, None]
+    bv = basis_vectors(basis)
+    cos = np.maximum(F32(0), bv[:, None, 0] * w[:, 0] + bv[:, None, 1] * w[:, 1] + bv[:, None, 2] * w[:, 2])
+    weights = (cos * solid).astype(F32)                                   # (basis, dirs)
+    n_probe = len(r["probes"])
+    cap = r["capture"].reshape(n_probe, len(KEY_HOURS), len(d), 4)[..., :3]
+    irr = np.einsum("phdc,bd->phbc", cap.astype(np.float64), weights.astype(np.float64))
+    value = irr / np.pi * NORM_SCALE * 255.0
+    texel = np.clip(np.rint(value), 0, 255).astype(np.uint8)              # (probe, hour, basis, colour)
+    tex = np.zeros((2, sectors * 128, sectors * 48, 4), np.uint8)
+    p = np.arange(n_probe)
+    sector, local = p // 256, p % 256
+    for c in range(3):
+        x = (sector % sectors) * 48 + c * 16 + local % 16
+        for hour in range(len(KEY_HOURS)):
+            y = (sector // sectors) * 128 + hour * 16 + local // 16
+            for b in range(basis):
+                tex[b // 4, y, x, b % 4] = texel[:, hour, b, c]
+    return {"irr0": tex[0], "irr1": tex[1]}
+
+
+# ---------------------------------------------------------------- the camera's G-buffer (numpy ray cast, cached)
+def _camera(sectors: int):
+    world = sectors * SECTOR_M
+    if sectors == 1:
+        return np.array([2.5, 2.5, 9.0]), np.array([1.0, 0.8, -0.42]), 55.0
+    return np.array([world / 2 - 14.0, world / 2 - 12.5, 16.0]), np.array([1.0, 0.75, -0.35]), 60.0
+
+
+def _march_heightfield(heights, origin, dirs, max_m: float, step_m: float):
+    """First hit of each ray with the height field (coarse steps, 6 bisection refinements): t or inf."""
+    t_hit = np.full(len(dirs), np.inf)
+    origin = np.broadcast_to(origin, dirs.shape)
+    active = np.arange(len(dirs))
+    t = 0.0
+    while t < max_m and len(active):
+        t += step_m
+        q = origin[active] + dirs[active] * t
+        h, _, _ = _height_at(heights, q.astype(F32))
+        gone = (h < 0) | ((q[:, 2] > 40) & (dirs[active, 2] > 0))
+        hit = ~gone & (q[:, 2] < h)
+        if hit.any():
+            lo, hi = np.full(hit.sum(), t - step_m), np.full(hit.sum(), t)
+            d = dirs[active[hit]]
+            for _ in range(6):
+                mid = (lo + hi) / 2
+                qm = origin[active[hit]] + d * mid[:, None]
+                inside = qm[:, 2] < _height_at(heights, qm.astype(F32))[0]
+                hi, lo = np.where(inside, mid, hi), np.where(inside, lo, mid)
+            t_hit[active[hit]] = hi
+        active = active[~hit & ~gone]
+    return t_hit
+
+
+def _gbuffer(sectors: int, screen: tuple[int, int]) -> dict[str, np.ndarray]:
+    world = town(sectors)
+    heights, albedo_cells = world["heights"].astype(np.float64), world["albedo_cells"]
+    width, height = screen
+    eye, look, fov = _camera(sectors)
+    fwd = look / np.linalg.norm(look)
+    right = np.cross(fwd, [0, 0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, fwd)
+    tan_y = np.tan(np.radians(fov) / 2)
+    xs = ((np.arange(width) + 0.5) / width * 2 - 1) * tan_y * width / height
+    ys = (1 - (np.arange(height) + 0.5) / height * 2) * tan_y
+    vx, vy = np.meshgrid(xs, ys)
+    dirs = (vx[..., None] * right + vy[..., None] * up + fwd).reshape(-1, 3)
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    t = _march_heightfield(heights, eye, dirs, 150.0, 0.5)
+    sky = ~np.isfinite(t)
+    p = eye + dirs * np.where(sky, 0, t)[:, None]
+    normal = _surface_normal(heights, p, dirs)
+    normal[sky] = 0
+    cells_y, cells_x = heights.shape
+    cx = np.clip(np.floor((p[:, 0] - normal[:, 0] * 0.01) / CELL_M).astype(int), 0, cells_x - 1)
+    cy = np.clip(np.floor((p[:, 1] - normal[:, 1] * 0.01) / CELL_M).astype(int), 0, cells_y - 1)
+    albedo = albedo_cells[cy, cx, :3].astype(np.float64)
+    sky_colour = np.array([0.5, 0.66, 0.92]) + 0.3 * np.clip(dirs[:, 2:3], 0, 1)
+    albedo[sky] = sky_colour[sky]
+    sun = sun_direction(TIME_OF_DAY_H)
+    start = p + normal * 0.05
+    shadow = ~np.isfinite(_march_heightfield(heights, start[~sky], np.broadcast_to(sun, (int((~sky).sum()), 3)),
+                                             60.0, 0.5))
+    visibility = np.zeros(len(p))
+    visibility[~sky] = shadow
+    ao = _world_ao(heights, p, normal)
+    shape = (height, width, 4)
+    return {"pos_ao": np.concatenate([p, ao[:, None]], 1).reshape(shape).astype(np.float32),
+            "normal_shadow": np.concatenate([normal, visibility[:, None]], 1).reshape(shape).astype(np.float32),
+            "albedo": np.concatenate([albedo, np.ones((len(p), 1))], 1).reshape(shape).astype(np.float32)}
+
+
+def _surface_normal(heights, p, dirs):
+    """Roof/ground if the hit is at the cell's top, else the wall facing the ray."""
+    h = _height_at(heights, (p + dirs * 1e-3).astype(F32))[0]
+    normal = np.zeros_like(p)
+    roof = np.abs(p[:, 2] - h) < 0.05
+    normal[roof, 2] = 1
+    frac = (p[:, :2] / CELL_M) - np.round(p[:, :2] / CELL_M)
+    along_x = np.abs(frac[:, 0]) < np.abs(frac[:, 1])
+    normal[~roof & along_x, 0] = -np.sign(dirs[~roof & along_x, 0])
+    normal[~roof & ~along_x, 1] = -np.sign(dirs[~roof & ~along_x, 1])
+    return normal
+
+
+def _world_ao(heights, p, normal):
+    """World AO from the height field: mean over 8 azimuths of the sky above the highest horizon (1, 2, 4, 8 m)."""
+    start = p + normal * 0.2
+    ao = np.zeros(len(p))
+    for a in range(8):
+        direction = np.array([np.cos(a * np.pi / 4), np.sin(a * np.pi / 4), 0.0])
+        horizon = np.zeros(len(p))
+        for dist in (1.0, 2.0, 4.0, 8.0):
+            h = _height_at(heights, (start + direction * dist).astype(F32))[0]
+            horizon = np.maximum(horizon, np.arctan2(np.maximum(h - start[:, 2], 0), dist))
+        ao += 1 - horizon / (np.pi / 2)
+    return ao / 8
+
+
+def gbuffer(size: str) -> dict[str, np.ndarray]:
+    """The G-buffer of `size`, cached on disk (the ray cast takes seconds at 1080p)."""
+    cfg = SIZES[size]
+    key = hashlib.sha256(repr((cfg["sectors"], cfg["screen"], TIME_OF_DAY_H, _camera(cfg["sectors"])[2],
+                               open(__file__).read())).encode()).hexdigest()[:16]
+    path = cache_dir() / "gi" / f"gbuffer-{size}-{key}.npz"
+    if path.is_file():
+        with np.load(path) as data:
+            return {k: data[k] for k in data.files}
+    result = _gbuffer(cfg["sectors"], cfg["screen"])
+    _save(path, result)
+    return result
+
+
+def _save(path, arrays: dict) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp.npz")
+        np.savez_compressed(tmp, **arrays)
+        tmp.replace(path)
+    except OSError as err:   # a read-only cache only costs time
+        print(f"gi: cannot write the cache {path} ({err}); continuing without it", file=sys.stderr)
+
+
+# ---------------------------------------------------------------- runtime reference
+def _bilinear(tex: np.ndarray, base_x, base_y, uv) -> np.ndarray:
+    f0 = np.floor(uv)
+    f = uv - f0
+    i0 = f0.astype(np.int64)
+    i1 = np.minimum(i0 + 1, PROBES - 1)
+    a, b = tex[base_y + i0[:, 1], base_x + i0[:, 0]], tex[base_y + i0[:, 1], base_x + i1[:, 0]]
+    c, d = tex[base_y + i1[:, 1], base_x + i0[:, 0]], tex[base_y + i1[:, 1], base_x + i1[:, 0]]
+    fx, fy = f[:, 0:1], f[:, 1:2]
+    if a.ndim == 1:
+        fx, fy = fx[:, 0], fy[:, 0]
+    top, bottom = a + (b - a) * fx, c + (d - c) * fx
+    return top + (bottom - top) * fy
+
+
+def _reconstruct(k0, k1, n, basis: int):
+    if basis == 4:
+        bv = basis_vectors(4)
+        w = [np.maximum(F32(0), bv[i, 0] * n[:, 0] + bv[i, 1] * n[:, 1] + bv[i, 2] * n[:, 2]) for i in range(4)]
+        ws = w[0] + w[1] + w[2] + w[3]
+        r = k0[:, 0] * w[0] + k0[:, 1] * w[1] + k0[:, 2] * w[2] + k0[:, 3] * w[3]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(ws > 0, r / ws, F32(0))
+    n2 = n * n
+    x = np.where(n[:, 0] > 0, k0[:, 0], k0[:, 1])
+    y = np.where(n[:, 1] > 0, k0[:, 2], k0[:, 3])
+    z = np.where(n[:, 2] > 0, k1[:, 0], k1[:, 1])
+    return x * n2[:, 0] + y * n2[:, 1] + z * n2[:, 2]
+
+
+def runtime_reference(r, basis: int, light, sun, blend) -> dict[str, np.ndarray]:
+    shape = r["pos_ao"].shape
+    pa, ns, alb = (r[k].reshape(-1, 4) for k in ("pos_ao", "normal_shadow", "albedo"))
+    n = ns[:, :3]
+    sky = (n[:, 0] == 0) & (n[:, 1] == 0) & (n[:, 2] == 0)
+    sector = np.floor(pa[:, :2] / F32(SECTOR_M)).astype(np.int64)
+    uv = np.clip((pa[:, :2] - sector.astype(F32) * F32(SECTOR_M)) / F32(SPACING_M) - F32(0.5), 0, PROBES - 1)
+    uv = uv.astype(F32)
+    irr = [r[k].astype(F32) / F32(255) for k in ("irr0", "irr1")]
+    h0, h1, t = int(blend[0]), int(blend[1]), F32(blend[2])
+    e = np.zeros((len(pa), 3), F32)
+    for c in range(3):
+        bx = sector[:, 0] * 48 + c * 16
+        k = []
+        for tex in irr:
+            a0 = _bilinear(tex, bx, sector[:, 1] * 128 + h0 * 16, uv)
+            a1 = _bilinear(tex, bx, sector[:, 1] * 128 + h1 * 16, uv)
+            k.append(a0 + (a1 - a0) * t)
+        e[:, c] = _reconstruct(k[0], k[1] if basis == 6 else np.zeros_like(k[0]), n, basis)
+    probe_h = _bilinear(r["probe_ground"], sector[:, 0] * 16, sector[:, 1] * 16, uv)
+    fade = np.clip(F32(1) - (np.abs(pa[:, 2] - probe_h) - F32(2)) / F32(4), 0, 1)
+    light = np.asarray(light, F32)
+    gi = e * (light[:3] * (light[3] / F32(NORM_SCALE))) * fade[:, None]
+    cube = r["cube"].reshape(6, 4)[:, :3]
+    n2 = n * n
+    skyl = (np.where((n[:, 0] > 0)[:, None], cube[0], cube[1]) * n2[:, 0:1]
+            + np.where((n[:, 1] > 0)[:, None], cube[2], cube[3]) * n2[:, 1:2]
+            + np.where((n[:, 2] > 0)[:, None], cube[4], cube[5]) * n2[:, 2:3])
+    sun = np.asarray(sun, F32)
+    ndl = np.maximum(F32(0), n[:, 0] * sun[0] + n[:, 1] * sun[1] + n[:, 2] * sun[2])
+    direct = light[:3] * (light[3] * ndl * ns[:, 3])[:, None]
+    lit = np.concatenate([alb[:, :3] * (direct + (gi + skyl) * pa[:, 3:4]), np.ones((len(pa), 1), F32)], 1)
+    bounce = np.concatenate([gi, fade[:, None]], 1)
+    lit[sky] = np.concatenate([alb[sky, :3], np.ones((int(sky.sum()), 1), F32)], 1)
+    bounce[sky] = 0
+    return {"lit": lit.reshape(shape).astype(F32), "bounce": bounce.reshape(shape).astype(F32)}
+
+
+# ---------------------------------------------------------------- plan: bake (cached) + runtime
+def _bake_specs(size: str, basis: int) -> tuple[PassSpec, PassSpec]:
+    cfg = SIZES[size]
+    sectors, cube = cfg["sectors"], cfg["cube"]
+    probes = sectors * sectors * PROBES * PROBES
+    cells = int(sectors * SECTOR_M / CELL_M)
+    defines = {"BASIS": basis, "CUBE": cube, "STEPS": cfg["steps"]}
+    texels = probes * len(KEY_HOURS) * 6 * cube * cube
+    tex_shape = (sectors * 128, sectors * 48, 4)
+    capture = PassSpec(
+        name="capture", source=SOURCE, kernel="gi_capture", global_size=(texels,), local_size=(64,),
+        args=(Buffer("heights", "heights"), Buffer("albedo", "albedo_cells"), Buffer("probes", "probes"),
+              Buffer("sun_dirs", "sun_dirs"), Buffer("capture", "capture", read_only=False),
+              Scalar("world_cells", [cells, cells], "int32"), Scalar("probe_count", probes, "int32")),
+        outputs=(Output("capture", (texels, 4)),), defines=defines, tolerance=CAPTURE_TOL,
+        reference=lambda r: {"capture": capture_reference(r, cube, cfg["steps"])},
+        description=f"{cube}x{cube}x6 cubemap of one sun bounce per probe and hour (height-field march)")
+    convolve = PassSpec(
+        name="convolve", source=SOURCE, kernel="gi_convolve",
+        global_size=(-(-probes * len(KEY_HOURS) // 64) * 64,), local_size=(64,),
+        args=(Buffer("capture", "capture"), Buffer("tex0", "irr0", read_only=False),
+              Buffer("tex1", "irr1", read_only=False), Scalar("sectors_x", sectors, "int32"),
+              Scalar("probe_count", probes, "int32")),
+        outputs=(Output("irr0", tex_shape, "uint8"), Output("irr1", tex_shape, "uint8")), defines=defines,
+        tolerance=CONVOLVE_TOL, reference=lambda r: convolve_reference(r, cube, basis, sectors),
+        description=f"cosine convolution onto the {basis}-vector basis, normalised unorm8 sector textures")
+    return capture, convolve
+
+
+def _bake_inputs(size: str) -> dict[str, np.ndarray]:
+    world = town(SIZES[size]["sectors"])
+    return {"heights": world["heights"], "albedo_cells": world["albedo_cells"], "probes": world["probes"],
+            "sun_dirs": sun_dirs()}
+
+
+def _cached_bake(size: str, basis: int) -> dict[str, np.ndarray]:
+    inputs = _bake_inputs(size)
+    digest = hashlib.sha256((SHADERS_DIR / SOURCE).read_bytes())
+    for name in sorted(inputs):
+        digest.update(name.encode() + inputs[name].tobytes())
+    digest.update(repr((SIZES[size], basis, NORM_SCALE)).encode())
+    path = cache_dir() / "gi" / f"bake-{size}-basis{basis}-{digest.hexdigest()[:16]}.npz"
+    if path.is_file():
+        with np.load(path) as data:
+            return {"irr0": data["irr0"], "irr1": data["irr1"]}
+    if sys.stderr.isatty():
+        print(f"gi: baking {SIZES[size]['sectors'] ** 2} sector(s) on PoCL (cached in {path.parent})",
+              file=sys.stderr)
+    from . import runner     # the runner imports the registry, which imports effect modules lazily
+    resources = dict(inputs)
+    for spec in _bake_specs(size, basis):
+        for out in spec.outputs:
+            resources[out.resource] = np.zeros(out.shape, out.dtype)
+        launch = runner.build_launch(spec, resources)
+        device = pocl.run_launch(runner.source_path(spec), launch, defines=spec.defines,
+                                 include_dirs=runner.INCLUDE_DIRS)
+        produced = {o.resource: device[o.resource if o.resource in device else _param(spec, o.resource)]
+                    .reshape(o.shape) for o in spec.outputs}
+        _check(spec, spec.reference(resources), produced)
+        resources.update(produced)
+    result = {"irr0": resources["irr0"], "irr1": resources["irr1"]}
+    _save(path, result)
+    return result
+
+
+def _param(spec: PassSpec, resource: str) -> str:
+    return next(b.param for b in spec.args if isinstance(b, Buffer) and b.resource == resource)
+
+
+def _check(spec: PassSpec, reference, produced) -> None:
+    tol = spec.tolerance
+    for name, got in produced.items():
+        ref = np.asarray(reference[name], np.float64).reshape(got.shape)
+        err = np.abs(got.astype(np.float64) - ref)
+        bad = np.count_nonzero(err > tol.max_abs + tol.max_rel * np.abs(ref)) / max(err.size, 1)
+        if bad > tol.max_bad_fraction:
+            raise KernelFailure(f"gi bake pass {spec.name}: output {name} differs from its numpy reference in "
+                                f"{bad:.2%} of elements (allowed {tol.max_bad_fraction:.2%}, max error "
+                                f"{err.max():.3g}); the bake was not cached")
+
+
+def _frame_inputs():
+    keys = np.array(KEY_HOURS, float)
+    h0 = int(np.searchsorted(keys, TIME_OF_DAY_H, side="right") - 1)
+    h1 = min(h0 + 1, len(keys) - 1)
+    frac = 0.0 if h1 == h0 else (TIME_OF_DAY_H - keys[h0]) / (keys[h1] - keys[h0])
+    light = list(WEATHER["light"]) + [WEATHER["intensity"]]
+    sun = list(sun_direction(TIME_OF_DAY_H)) + [0.0]
+    return light, sun, [h0, h1, frac, 0.0]
+
+
+def build(choices: frozenset[str], size: str) -> EffectPlan:
+    if "dx9-samplers" in choices and "load" in choices:
+        raise BadInput("effect gi: dx9-samplers needs the sampler path; it cannot be combined with load")
+    cfg = SIZES[size]
+    basis = 6 if "basis6" in choices else 4
+    load, dx9 = "load" in choices, "dx9-samplers" in choices
+    width, height = cfg["screen"]
+    world = town(cfg["sectors"])
+    resources = {**_bake_inputs(size), "probe_ground": world["probe_ground"], **gbuffer(size),
+                 "cube": np.array([list(c) + [0.0] for c in WEATHER["cube"]], np.float32)}
+    passes: list[PassSpec] = []
+    if "rebake" in choices:
+        passes.extend(_bake_specs(size, basis))
+    else:
+        resources.update(_cached_bake(size, basis))
+    light, sun, blend = _frame_inputs()
+    samplers = tuple(Sampler(f"s{i}", normalized_coords=False, filtering="linear") for i in range(9)) if dx9 \
+        else (Sampler("smp", normalized_coords=False, filtering="nearest" if load else "linear"),)
+    passes.append(PassSpec(
+        name="runtime", source=SOURCE, kernel="gi_runtime",
+        global_size=(-(-width // 8) * 8, -(-height // 8) * 8), local_size=(8, 8),
+        args=(Image("pos_ao", "pos_ao", "rgba32f"), Image("normal_shadow", "normal_shadow", "rgba32f"),
+              Image("albedo", "albedo", "rgba32f"), Image("irr0", "irr0", "rgba8"), Image("irr1", "irr1", "rgba8"),
+              Image("heights", "probe_ground")) + samplers
+        + (Buffer("cube", "cube"), Buffer("lit", "lit", read_only=False), Buffer("bounce", "bounce", read_only=False),
+           Scalar("light", light), Scalar("sun", sun), Scalar("blend", blend),
+           Scalar("screen", [width, height], "int32"), Scalar("sector_m", SECTOR_M)),
+        outputs=(Output("lit", (height, width, 4)), Output("bounce", (height, width, 4))),
+        defines={"BASIS": basis, "FETCH_LOAD": int(load), "DX9_SAMPLERS": int(dx9), "CUBE": cfg["cube"],
+                 "STEPS": cfg["steps"]},
+        tolerance=RUNTIME_TOL,
+        reference=lambda r: runtime_reference(r, basis, light, sun, blend),
+        description="blend 2 hours, de-normalise by the weather light, height fade, + sky ambient cube, x AO"))
+    return EffectPlan("gi", "", size, resources, tuple(passes))
+
+
+def images(plan: EffectPlan, r) -> list[ImageSpec]:
+    sectors = SIZES[plan.size]["sectors"]
+    basis = 6 if "basis6" in plan.variant else 4
+    _, _, blend = _frame_inputs()
+    hour = int(blend[0])
+    panels = []
+    for b in range(basis):
+        tex = r["irr0" if b < 4 else "irr1"][..., b % 4].astype(np.float32) / 255.0
+        grid = np.zeros((sectors * PROBES, sectors * PROBES, 3), np.float32)
+        for s in range(sectors * sectors):
+            sx, sy = s % sectors, s // sectors
+            rows = slice(sy * 128 + hour * 16, sy * 128 + hour * 16 + 16)
+            for c in range(3):
+                grid[sy * 16:(sy + 1) * 16, sx * 16:(sx + 1) * 16, c] = tex[rows, sx * 48 + c * 16:sx * 48 + c * 16 + 16]
+        panels.append(Panel(f"basis {b} irradiance at {KEY_HOURS[hour]}:00 (x{1 / NORM_SCALE:g}, probes)",
+                            np.clip(grid * 2.0, 0, 1)))
+    tone = lambda c: np.clip(c[..., :3] / (1.0 + c[..., :3]) * 1.5, 0, 1)
+    panels.append(Panel("bounced light (de-normalised, faded)", tone(r["bounce"] * 2.0)))
+    panels.append(Panel(f"lit scene at {TIME_OF_DAY_H:g} h", tone(r["lit"])))
+    return [ImageSpec(f"gi-{plan.variant}-{plan.size}.png", f"GI probes ({plan.variant}, {plan.size})",
+                      tuple(panels))]
+
+
+EFFECT = Effect(name="gi", description="deferred normalized irradiance probes: bake (cached) + per-frame ambient",
+                passes=PASS_NAMES, variants=VARIANTS, build=build, images=images, exclusive=EXCLUSIVE)
