@@ -15,6 +15,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -307,9 +308,11 @@ def run_worker(request: dict, family: str, compiler: str, tmp: str) -> dict:
 
 def _worker_failure(proc: subprocess.CompletedProcess) -> str:
     if proc.returncode < 0:
-        how = f"the driver crashed (signal {-proc.returncode})"
-    elif proc.returncode == 134:
-        how = "the driver aborted"
+        try:
+            name = signal.Signals(-proc.returncode).name
+        except ValueError:
+            name = f"signal {-proc.returncode}"
+        how = f"the driver crashed ({name})"
     else:
         how = f"the worker failed (exit {proc.returncode})"
     detail = ""

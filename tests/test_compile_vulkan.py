@@ -1,0 +1,195 @@
+"""GLSL/HLSL front end against the real toolchain: glslang, spirv-val, spirv-cross and RADV on a null device.
+
+Golden values are what RADV 22.3.6 (Debian bookworm) printed; a Mesa update may change them legitimately."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+
+from gcnsim.compile import cache, vulkan
+from gcnsim.compile.vulkan import compile_vulkan
+from gcnsim.errors import BadInput, ToolchainError
+from gcnsim.paths import SHADERS_DIR
+
+pytestmark = pytest.mark.toolchain
+STARTER = SHADERS_DIR / "starter"
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _private_cache(tmp_path_factory):
+    """A cold cache of our own: the tests compile for real, once per (shader, target, compiler)."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("GCNSIM_CACHE_DIR", str(tmp_path_factory.mktemp("vk-cache")))
+    mp.delenv("GCNSIM_NO_CACHE", raising=False)
+    yield
+    mp.undo()
+
+
+def one(path, target, **kw):
+    kernels = compile_vulkan(path, target, **kw)
+    assert len(kernels) == 1
+    return kernels[0]
+
+
+def test_fields_equal_radv_statistics_from_an_independent_worker_run(tmp_path):
+    kernel = one(STARTER / "raymarch.comp", "r9-nano")
+    spv = tmp_path / "r.spv"
+    subprocess.run(["glslangValidator", "-V", "--target-env", "vulkan1.1", "-o", str(spv),
+                    str(STARTER / "raymarch.comp")], check=True, capture_output=True)
+    reflection = json.loads(subprocess.run(["spirv-cross", str(spv), "--reflect", "--output", "/dev/stdout"],
+                                           check=True, capture_output=True, text=True).stdout)
+    request = {"spirv_path": str(spv), "entry": "main", "bindings": vulkan.reflected_bindings(reflection),
+               "push_constant_bytes": vulkan.push_constant_bytes(reflection)}
+    (tmp_path / "xdg").mkdir()
+    proc = subprocess.run([sys.executable, str(vulkan.WORKER)], input=json.dumps(request), text=True,
+                          capture_output=True, env=vulkan.worker_env("fiji", "aco", str(tmp_path / "xdg")))
+    reply = json.loads(proc.stdout)
+    assert reply["device_name"] == "Null hardware (RADV FIJI)"
+    stats = reply["executables"][0]["statistics"]
+    assert (kernel.vgprs, kernel.sgprs, kernel.code_bytes, kernel.lds_bytes) == (
+        stats["VGPRs"], stats["SGPRs"], stats["Code size"], stats["LDS size"])
+    assert kernel.compiler_waves_per_simd == stats["Subgroups per SIMD"]
+    for name in ("Instructions", "Latency", "Inverse Throughput", "SMEM Clause", "Pre-Sched VGPRs"):
+        assert kernel.statistics[name] == stats[name]
+    # golden: RADV 22.3.6 ACO on Fiji
+    assert (kernel.vgprs, kernel.sgprs, kernel.code_bytes, kernel.compiler_waves_per_simd) == (36, 80, 1320, 7)
+
+
+def test_aco_and_llvm_on_gfx8_both_give_their_own_disassembly():
+    aco = one(STARTER / "copy.comp", "r9-nano")
+    llvm = one(STARTER / "copy.comp", "r9-nano", compiler="llvm")
+    assert (aco.compiler, llvm.compiler) == ("aco", "llvm")
+    assert aco.isa_source.startswith("RADV ACO") and llvm.isa_source.startswith("RADV LLVM")
+    for k in (aco, llvm):
+        assert "buffer_load_dwordx4" in k.isa_text and "s_endpgm" in k.isa_text
+        assert 0 < k.vgprs <= 256 and 0 < k.sgprs <= 104 and k.code_bytes % 4 == 0 and k.code_bytes > 0
+        assert k.reqd_work_group_size == (64, 1, 1) and k.name == "copy" and k.language == "glsl"
+    assert "Instructions" in aco.statistics and "Instructions" not in llvm.statistics   # ACO-only figures
+
+
+def test_gfx7_aco_statistics_with_isa_text_from_radv_llvm_clearly_labelled():
+    aco = one(STARTER / "image_sample.comp", "ps4")
+    llvm = one(STARTER / "image_sample.comp", "ps4", compiler="llvm")
+    assert aco.mcpu == "bonaire" and aco.compiler == "aco"
+    assert "ACO prints no GFX6/7 disassembly" in aco.isa_source or "decoder" in aco.isa_source
+    assert "image_sample" in aco.isa_text
+    # golden: ACO's own figures differ from LLVM's (32 vs 24 SGPRs): statistics really are ACO's
+    assert (aco.vgprs, aco.sgprs, aco.code_bytes) == (8, 32, 180)
+    assert (llvm.vgprs, llvm.sgprs, llvm.code_bytes) == (8, 24, 200)
+
+
+def test_hlsl_entry_points_are_found_and_selectable():
+    both = compile_vulkan(STARTER / "sampler_lesson.hlsl", "ps4", compiler="llvm")
+    assert [k.name for k in both] == ["PerTextureSamplers", "SharedSampler"]
+    shared = one(STARTER / "sampler_lesson.hlsl", "ps4", compiler="llvm", entry="SharedSampler")
+    assert shared.language == "hlsl" and shared.statistics == both[1].statistics
+    assert any("-e SharedSampler -S comp" in c for c in shared.command)
+    with pytest.raises(BadInput, match="PerTextureSamplers, SharedSampler"):
+        compile_vulkan(STARTER / "sampler_lesson.hlsl", "ps4", entry="CSMain")
+
+
+def test_one_sampler_per_texture_costs_sgprs_the_talks_lesson_measured():
+    per = one(STARTER / "sampler_per_texture.comp", "ps4", compiler="llvm")
+    shared = one(STARTER / "sampler_shared.comp", "ps4", compiler="llvm")
+    assert per.sgprs > shared.sgprs                       # 56 vs 48 on bonaire
+    assert per.compiler_waves_per_simd < shared.compiler_waves_per_simd   # 9 vs 10 waves
+    b_per, b_shared = per.statistics, shared.statistics
+    assert b_per["sgpr_breakdown.declared.sampler_descriptors"] == 32
+    assert b_shared["sgpr_breakdown.declared.sampler_descriptors"] == 4
+    assert b_per["sgpr_breakdown.sampler_descriptors"] == 32 and b_shared["sgpr_breakdown.sampler_descriptors"] == 4
+    assert b_per["sgpr_breakdown.image_descriptors"] == b_shared["sgpr_breakdown.image_descriptors"] == 72
+    hlsl = compile_vulkan(STARTER / "sampler_lesson.hlsl", "ps4", compiler="llvm")
+    assert hlsl[0].sgprs > hlsl[1].sgprs
+
+
+def test_breakdown_of_a_buffer_only_shader():
+    k = one(STARTER / "copy.comp", "hd7970", compiler="llvm")
+    s = k.statistics
+    assert s["sgpr_breakdown.buffer_descriptors"] == s["sgpr_breakdown.declared.buffer_descriptors"] == 8
+    assert s["sgpr_breakdown.image_descriptors"] == s["sgpr_breakdown.sampler_descriptors"] == 0
+    assert s["sgpr_breakdown.rest"] == k.sgprs - 8
+
+
+def test_reflection_sizes_push_constants_and_bindings(tmp_path):
+    spv = tmp_path / "a.spv"
+    subprocess.run(["glslangValidator", "-V", "-o", str(spv), str(STARTER / "alu_chain.comp")], check=True,
+                   capture_output=True)
+    reflection = vulkan._reflect(spv, spv)
+    assert vulkan.push_constant_bytes(reflection) == 20          # vec4 k + uint iterations
+    assert vulkan.reflected_bindings(reflection) == [
+        {"set": 0, "binding": 0, "type": "storage_buffer", "count": 1, "name": "Data"}]
+
+
+def test_vgpr_ladder_lands_on_every_occupancy_level_with_aco():
+    waves = {one(p, "r9-nano").compiler_waves_per_simd for p in sorted(STARTER.glob("vgpr_live_*.comp"))}
+    assert waves == set(range(1, 11))
+
+
+def test_glsl_syntax_error_is_exit_2_with_glslangs_file_line(tmp_path, run_cli):
+    bad = tmp_path / "bad.comp"
+    bad.write_text("#version 450\nlayout(local_size_x = 64) in;\nvoid main() { float x = undefined_name; }\n")
+    with pytest.raises(BadInput, match=r"bad\.comp:3: 'undefined_name' : undeclared identifier"):
+        compile_vulkan(bad, "ps4")
+    code, out, err = run_cli(["compile", bad, "--target", "ps4"])
+    assert code == 2 and "bad.comp:3:" in err and "Traceback" not in err
+
+
+def test_defines_and_include_dirs_reach_glslang(tmp_path):
+    (tmp_path / "inc").mkdir()
+    (tmp_path / "inc" / "body.inc").write_text("layout(local_size_x = GROUP) in;\nvoid main() {}\n")
+    src = tmp_path / "d.comp"
+    src.write_text("#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"body.inc\"\n")
+    k = one(src, "r9-nano", defines={"GROUP": 128}, include_dirs=[str(tmp_path / "inc")])
+    assert k.reqd_work_group_size == (128, 1, 1)
+
+
+def test_driver_crash_is_a_toolchain_error_naming_radv_and_family():
+    broken = SimpleNamespace(name="broken", radv_family="nosuchchip", generation="gfx7")
+    with pytest.raises(ToolchainError) as info:
+        compile_vulkan(STARTER / "copy.comp", broken)
+    assert info.value.exit_code == 3
+    assert "RADV" in str(info.value) and "nosuchchip" in str(info.value) and "crashed (SIGABRT)" in str(info.value)
+
+
+def test_worker_hang_is_killed_and_reported(monkeypatch):
+    monkeypatch.setattr(vulkan, "WORKER_TIMEOUT_S", 0.05)
+    monkeypatch.setenv("GCNSIM_NO_CACHE", "1")
+    with pytest.raises(ToolchainError, match="hung"):
+        compile_vulkan(STARTER / "copy.comp", "r9-nano")
+
+
+def test_missing_tool_names_the_debian_package(monkeypatch):
+    monkeypatch.setattr(vulkan.shutil, "which", lambda name: None)
+    monkeypatch.setenv("GCNSIM_NO_CACHE", "1")
+    with pytest.raises(ToolchainError, match="glslang-tools"):
+        compile_vulkan(STARTER / "copy.comp", "r9-nano")
+
+
+def test_bad_inputs_are_exit_2():
+    with pytest.raises(BadInput, match="no such source file"):
+        compile_vulkan("nope.comp", "ps4")
+    with pytest.raises(BadInput, match="one entry point"):
+        compile_vulkan(STARTER / "copy.comp", "ps4", entry="other")
+    with pytest.raises(BadInput, match="GCN target"):
+        compile_vulkan(STARTER / "copy.comp", "xenos")
+
+
+def test_cache_hit_and_deterministic_records():
+    first = one(STARTER / "lds_reduce_256.comp", "r9-nano")
+    hits = cache.stats["hits"]
+    again = one(STARTER / "lds_reduce_256.comp", "r9-nano")
+    assert cache.stats["hits"] == hits + 1 and again == first
+    assert first.lds_bytes == 256 * 16 and first.reqd_work_group_size == (256, 1, 1)
+
+
+def test_every_starter_isa_line_parses():
+    parser = pytest.importorskip("gcnsim.isa.parser")
+    for path in ("raymarch.comp", "lds_reduce_64.comp", "image_load.comp", "vgpr_live_36.comp"):
+        for target, compiler in (("ps4", "aco"), ("r9-nano", "aco"), ("hd7970", "llvm")):
+            program = parser.program_from_kernel(one(STARTER / path, target, compiler=compiler))
+            assert program.instructions
