@@ -44,12 +44,10 @@ def build_blocks(instructions: Sequence[Instruction], labels: Mapping[str, int])
     n = len(instructions)
     starts = _leaders(instructions, labels)
     block_of = {s: b for b, s in enumerate(starts)}
-    label_at = {}
-    for name, idx in labels.items():
-        label_at.setdefault(idx, name)
+    label_at: dict[int, str] = {}
     targets = {ins.branch_target for ins in instructions if ins.branch_target}
-    for name, idx in labels.items():   # prefer the label that branches name
-        if name in targets:
+    for name, idx in labels.items():   # the label branches name, else one that is not a debug/temporary label
+        if name in targets or (idx not in label_at and not name.startswith((".Ltmp", ".Lfunc"))):
             label_at[idx] = name
     blocks = []
     for b, start in enumerate(starts):
