@@ -1,0 +1,43 @@
+"""The --annotate view: the ISA listing with, per instruction, its wave-issues, the wave-cycles it cost (issued)
+and the stall cycles charged to it with the main reason, the live register counts when a liveness analysis is
+given, and the source line when compiled with -g."""
+from __future__ import annotations
+
+from ..isa.instruction import Program
+from .result import SimResult
+
+
+def _live_counts(liveness, index: int) -> str:
+    if liveness is None:
+        return ""
+    for name in ("live_counts", "counts_at", "live_at"):
+        fn = getattr(liveness, name, None)
+        if callable(fn):
+            value = fn(index)
+            if isinstance(value, tuple) and len(value) == 2:
+                return f"v{value[0]:>3} s{value[1]:>3}"
+            return str(value)
+    if isinstance(liveness, (list, tuple)) and index < len(liveness):
+        v, s = liveness[index]
+        return f"v{v:>3} s{s:>3}"
+    return ""
+
+
+def render_annotation(program: Program, result: SimResult, liveness=None) -> str:
+    stats = {row.index: row for row in result.instructions}
+    total = max(1, sum(r.issued_cycles + r.stall_cycles for r in result.instructions))
+    lines = [f"; {result.kernel} on {result.target}: {result.cycles} cycles ({result.time_ms:.4f} ms), "
+             f"{result.waves} waves, {result.wave_instructions} wave-instructions",
+             f"; {'issues':>8} {'issued':>10} {'stalled':>10} {'%':>5}  {'reason':<14} {'live':<9} instruction"]
+    labels = {index: name for name, index in program.labels.items()}
+    for inst in program.instructions:
+        if inst.index in labels:
+            lines.append(f"{labels[inst.index]}:")
+        row = stats.get(inst.index)
+        issues, issued, stalled = (row.issues, row.issued_cycles, row.stall_cycles) if row else (0, 0, 0)
+        share = 100.0 * (issued + stalled) / total
+        reason = row.main_reason if row else ""
+        src = f"  ; {inst.source_line}" if inst.source_line else ""
+        lines.append(f"  {issues:>8} {issued:>10} {stalled:>10} {share:>5.1f}  {reason:<14} "
+                     f"{_live_counts(liveness, inst.index):<9} {inst.text.strip()}{src}")
+    return "\n".join(lines) + "\n"
