@@ -5,7 +5,6 @@ import argparse
 import sys
 
 from gcnsim.compile import CompiledKernel, add_compile_arguments, cache, compile_with_options, options_from_args
-from gcnsim.errors import BadInput
 from gcnsim.jsonout import dumps, envelope
 
 
@@ -85,26 +84,18 @@ def _arg_text(arg) -> str:
 
 
 def isa_listing(kernel: CompiledKernel) -> str:
-    """The listing with live-register counts from gcnsim.isa when it can render one; else the plain ISA."""
+    """The listing annotated with live VGPR/SGPR counts (gcnsim.isa); the plain ISA for VLIW code, or with a
+    note when the ISA analysis cannot read a line (the ISA itself is never lost)."""
     if "VLIW" in kernel.isa_source:
         return kernel.isa_text.rstrip("\n")
-    renderer = _listing_renderer()
-    if renderer is None:
+    try:
+        from gcnsim.isa.listing import render_listing
+        from gcnsim.isa.liveness import liveness
+        from gcnsim.isa.parser import program_from_kernel
+    except ImportError:
         return kernel.isa_text.rstrip("\n")
     try:
-        return renderer(kernel).rstrip("\n")
-    except BadInput:
-        raise
-    except Exception as err:   # the analysis is another stage's: never lose the ISA because of it
-        return f"; (live-register annotation unavailable: {type(err).__name__}: {err})\n" + kernel.isa_text.rstrip()
-
-
-def _listing_renderer():
-    try:
-        from gcnsim.isa import listing
-    except ImportError:
-        return None
-    for name in ("render_kernel", "render_listing", "render"):
-        if callable(getattr(listing, name, None)):
-            return getattr(listing, name)
-    return None
+        program = program_from_kernel(kernel)
+        return render_listing(program, liveness(program)).rstrip("\n")
+    except Exception as err:   # a gap in the ISA tables: show the compiler's text and say why
+        return f"; (no live-register annotation: {err})\n" + kernel.isa_text.rstrip("\n")
