@@ -130,6 +130,8 @@ def make_src(op: Operand, reloc=None):
         if name in SPECIAL_ROWS:
             return SReg(SPECIAL_ROWS[name], op.count)
         raise EmuSetupError(f"special register {op.name!r} is not modelled")
+    if kind == "off":
+        return Const(0, 0, 0)
     if kind in ("inline", "literal"):
         return make_const(op)
     if kind in ("other", "label") and reloc is not None:

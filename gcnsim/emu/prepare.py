@@ -53,7 +53,7 @@ def prepare(program: Program, ins: Instruction, reloc) -> Compiled:
             ci.dsts, ci.srcs = [], []
         ci.extra["operands"] = ins.operands
     else:
-        operands = [op for op in ins.operands if op.kind != "off"]
+        operands = list(ins.operands)
         try:
             ci.dsts = [make_dst(op) for op in operands[:sem.dsts]]
             ci.srcs = [_src(op, reloc, ins) for op in operands[sem.dsts:]]

@@ -68,8 +68,8 @@ for width, wide in (("b32", False), ("b64", True)):
     _add("SOP2", f"s_bfm_{width}", S.sop(lambda a, b, w=wide: _bfm(a, b, w), 2, False, dst_wide=wide))
     _add("SOP2", f"s_lshl_{width}", S.sop((lambda a, b: a << (b & U64(63))) if wide else
                                           (lambda a, b: a << _sh(b)), 2, wide, scc="nz"))
-    _add("SOPC", f"s_bitcmp0_{width}", S.bitcmp(0, wide))
-    _add("SOPC", f"s_bitcmp1_{width}", S.bitcmp(1, wide))
+    _add("SOPC", f"s_bitcmp0_{width}", S.bitcmp(0, wide), dsts=0)
+    _add("SOPC", f"s_bitcmp1_{width}", S.bitcmp(1, wide), dsts=0)
 _add("SOP1", "s_sext_i32_i8", S.sop(lambda a: _sx(a, 8), 1))
 _add("SOP1", "s_sext_i32_i16", S.sop(lambda a: _sx(a, 16), 1))
 _add("SOP1", "s_abs_i32", S.sop(lambda a: np.abs(a), 1, signed=True, scc="nz"))
@@ -106,12 +106,12 @@ _add("SOPK", "s_mulk_i32", S.sopk(lambda d, k: d * k))
 _add("SOPK", "s_cmovk_i32", S.sopk(lambda d, k: d, None), note="(SCC-conditional move, rare)")
 for cond, fn in (("eq", np.equal), ("lg", np.not_equal), ("gt", np.greater), ("ge", np.greater_equal),
                  ("lt", np.less), ("le", np.less_equal)):
-    _add("SOPC", f"s_cmp_{cond}_i32", S.sopc(fn, signed=True))
-    _add("SOPC", f"s_cmp_{cond}_u32", S.sopc(fn))
+    _add("SOPC", f"s_cmp_{cond}_i32", S.sopc(fn, signed=True), dsts=0)
+    _add("SOPC", f"s_cmp_{cond}_u32", S.sopc(fn), dsts=0)
     _add("SOPK", f"s_cmpk_{cond}_i32", S.cmpk_run(fn, True), dsts=0)
     _add("SOPK", f"s_cmpk_{cond}_u32", S.cmpk_run(fn, False), dsts=0)
-_add("SOPC", "s_cmp_eq_u64", S.sopc(np.equal, wide=True), generations=G8)
-_add("SOPC", "s_cmp_lg_u64", S.sopc(np.not_equal, wide=True), generations=G8)
+_add("SOPC", "s_cmp_eq_u64", S.sopc(np.equal, wide=True), dsts=0, generations=G8)
+_add("SOPC", "s_cmp_lg_u64", S.sopc(np.not_equal, wide=True), dsts=0, generations=G8)
 for name, cond in S.BRANCH_CONDITIONS.items():
     _add("SOPP", name, S.branch(cond), dsts=0, raw=True)
 _add("SOPP", "s_endpgm", S.endpgm, dsts=0, raw=True)

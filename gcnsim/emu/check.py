@@ -1,0 +1,79 @@
+"""Compare the emulator's buffers with PoCL's: exact for integers; for floats within an ulp bound, or an absolute
+bound scaled to the buffer's magnitude (fused vs unfused multiply-add and different math libraries make
+results near zero differ by more ulps than their size warrants). See docs/emulator.md "Checking against PoCL"."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+FLOAT_ULPS = 64               # element passes if within this many ulps of PoCL's value ...
+FLOAT_ABS_FRACTION = 1e-5     # ... or within this fraction of the buffer's largest PoCL magnitude
+
+
+@dataclass(frozen=True)
+class BufferCheck:
+    name: str
+    ok: bool
+    elements: int
+    mismatches: int
+    first_index: int | None = None
+    emulator_value: float | int | None = None
+    pocl_value: float | int | None = None
+    max_ulps: float = 0.0
+
+    def describe(self) -> str:
+        if self.ok:
+            extra = f" (max {self.max_ulps:.0f} ulp)" if self.max_ulps else ""
+            return f"{self.name}: {self.elements} elements match{extra}"
+        return (f"{self.name}: {self.mismatches} of {self.elements} elements differ; first at index "
+                f"{self.first_index}: emulator {self.emulator_value!r}, PoCL {self.pocl_value!r}")
+
+
+def ulp_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Ulps between two float arrays of the same dtype (0 for equal values, inf for NaN against non-NaN)."""
+    itype = {2: np.int16, 4: np.int32, 8: np.int64}[a.dtype.itemsize]
+    ia = a.view(itype).astype(np.int64)
+    ib = b.view(itype).astype(np.int64)
+    top = np.int64(1) << (a.dtype.itemsize * 8 - 1)
+    ia = np.where(ia < 0, -(ia + top), ia)           # lexicographic order of the IEEE patterns
+    ib = np.where(ib < 0, -(ib + top), ib)
+    dist = np.abs(ia - ib).astype(np.float64)
+    nan_a, nan_b = np.isnan(a), np.isnan(b)
+    dist = np.where(nan_a & nan_b, 0.0, np.where(nan_a | nan_b, np.inf, dist))
+    return dist
+
+
+def compare_buffer(name: str, emulated: np.ndarray, reference: np.ndarray, *, ulps: int = FLOAT_ULPS,
+                   abs_fraction: float = FLOAT_ABS_FRACTION) -> BufferCheck:
+    a = np.asarray(emulated).reshape(-1)
+    b = np.asarray(reference).reshape(-1)
+    if a.shape != b.shape or a.dtype != b.dtype:
+        return BufferCheck(name, False, b.size, b.size, 0, None, None)
+    if a.dtype.kind == "f":
+        dist = ulp_distance(a, b)
+        finite = np.isfinite(b)
+        scale = float(np.abs(b[finite]).max()) if finite.any() else 0.0
+        with np.errstate(invalid="ignore"):
+            close = np.abs(a.astype(np.float64) - b.astype(np.float64)) <= abs_fraction * scale
+        ok = (dist <= ulps) | close | (a == b)
+        bad = np.flatnonzero(~ok)
+        max_ulps = float(dist[np.isfinite(dist)].max()) if np.isfinite(dist).any() else 0.0
+    else:
+        bad = np.flatnonzero(a != b)
+        max_ulps = 0.0
+    if bad.size == 0:
+        return BufferCheck(name, True, b.size, 0, max_ulps=max_ulps)
+    i = int(bad[0])
+    return BufferCheck(name, False, b.size, int(bad.size), i, a[i].item(), b[i].item(), max_ulps)
+
+
+def compare_outputs(emulated: dict, reference: dict, **tolerances) -> list[BufferCheck]:
+    """Every buffer PoCL returned, in its order."""
+    results = []
+    for name, ref in reference.items():
+        if name not in emulated:
+            results.append(BufferCheck(name, False, int(np.asarray(ref).size), int(np.asarray(ref).size)))
+            continue
+        results.append(compare_buffer(name, emulated[name], ref, **tolerances))
+    return results

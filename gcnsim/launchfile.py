@@ -1,0 +1,243 @@
+"""Launch files (TOML, DESIGN.md "Launch files") -> gcnsim.launch.Launch.
+
+    kernel = "copy"
+    global = [1024]          # work-items per dimension, each a multiple of local
+    local = [64]
+    [[args]]
+    name = "src"             # optional; defaults to arg<index>
+    type = "buffer"          # buffer | scalar | local | image | sampler
+    dtype = "float32"
+    count = 1024
+    init = "random"          # zeros | ones | ramp | random (seed) | file (path to a .npy, relative to this file)
+    seed = 7
+
+Every error names the file, the argument (index and name) and the field, and says what to do."""
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcnsim.errors import BadInput
+from gcnsim.launch import BufferArg, ImageArg, Launch, LocalArg, SamplerArg, ScalarArg
+
+DTYPES = {name: np.dtype(name) for name in ("int8", "int16", "int32", "int64", "uint8", "uint16", "uint32",
+                                            "uint64", "float16", "float32", "float64")}
+VECTOR_WIDTHS = (2, 3, 4, 8, 16)
+OPENCL_NAMES = {"char": "int8", "uchar": "uint8", "short": "int16", "ushort": "uint16", "int": "int32",
+                "uint": "uint32", "long": "int64", "ulong": "uint64", "half": "float16", "float": "float32",
+                "double": "float64"}
+INITS = ("zeros", "ones", "ramp", "random", "file")
+IMAGE_FORMATS = {"r32f": (1, np.float32), "rg32f": (2, np.float32), "rgba32f": (4, np.float32),
+                 "rgba8": (4, np.uint8)}
+ARG_TYPES = ("buffer", "scalar", "local", "image", "sampler")
+
+
+class _Where:
+    """Names the place of an error: file, argument index and name, field."""
+
+    def __init__(self, path: Path, index: int | None = None, name: str = ""):
+        self.path, self.index, self.name = path, index, name
+
+    def fail(self, field: str, message: str) -> BadInput:
+        arg = f" args[{self.index}] ({self.name})" if self.index is not None else ""
+        return BadInput(f"{self.path}:{arg} field '{field}': {message}")
+
+
+def load_launch(path: str | Path) -> Launch:
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise BadInput(f"{path}: no such launch file") from None
+    except tomllib.TOMLDecodeError as err:
+        raise BadInput(f"{path}: not valid TOML ({err})") from None
+    return parse_launch(doc, path)
+
+
+def parse_launch(doc: dict[str, Any], path: Path = Path("<launch>")) -> Launch:
+    top = _Where(path)
+    kernel = doc.get("kernel")
+    if not isinstance(kernel, str) or not kernel:
+        raise top.fail("kernel", "missing or not a string; give the kernel's name, e.g. kernel = \"copy\"")
+    global_size = _sizes(doc, "global", top)
+    local_size = _sizes(doc, "local", top)
+    if len(global_size) != len(local_size):
+        raise top.fail("local", f"has {len(local_size)} dimensions but global has {len(global_size)}")
+    for g, l in zip(global_size, local_size):
+        if g % l:
+            raise top.fail("global", f"{list(global_size)} is not a multiple of local {list(local_size)} in every "
+                                     f"dimension (OpenCL's convention: global counts work-items)")
+    unknown = set(doc) - {"kernel", "global", "local", "args", "description", "defines"}
+    if unknown:
+        raise top.fail(sorted(unknown)[0], "unknown top-level field; expected kernel, global, local, [[args]]")
+    raw_args = doc.get("args", [])
+    if not isinstance(raw_args, list):
+        raise top.fail("args", "must be an array of tables ([[args]])")
+    args = tuple(_arg(raw, i, path) for i, raw in enumerate(raw_args))
+    return Launch(kernel=kernel, global_size=global_size, local_size=local_size, args=args)
+
+
+def _sizes(doc, field: str, where: _Where) -> tuple[int, ...]:
+    value = doc.get(field)
+    if isinstance(value, int):
+        value = [value]
+    if not isinstance(value, list) or not 1 <= len(value) <= 3 or \
+            not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value):
+        raise where.fail(field, "must be 1 to 3 positive integers, e.g. [1024] or [64, 64]")
+    return tuple(value)
+
+
+def _arg(raw: Any, index: int, path: Path):
+    if not isinstance(raw, dict):
+        raise _Where(path, index, "?").fail("args", "each [[args]] entry must be a table")
+    name = raw.get("name", f"arg{index}")
+    where = _Where(path, index, name)
+    if not isinstance(name, str) or not name:
+        raise where.fail("name", "must be a non-empty string")
+    kind = raw.get("type")
+    if kind not in ARG_TYPES:
+        raise where.fail("type", f"{kind!r} is not one of {', '.join(ARG_TYPES)}")
+    builder = {"buffer": _buffer, "scalar": _scalar, "local": _local, "image": _image, "sampler": _sampler}[kind]
+    return builder(raw, name, where, path.parent)
+
+
+def _dtype(raw, where: _Where) -> np.dtype:
+    name = raw.get("dtype")
+    if name not in DTYPES:
+        raise where.fail("dtype", f"{name!r} is not one of {', '.join(DTYPES)}")
+    return DTYPES[name]
+
+
+def _count(raw, where: _Where) -> int:
+    count = raw.get("count")
+    if not isinstance(count, int) or isinstance(count, bool) or count <= 0:
+        raise where.fail("count", "must be a positive integer (elements of dtype)")
+    return count
+
+
+def _buffer(raw, name, where, base_dir) -> BufferArg:
+    dtype = _dtype(raw, where)
+    count = _count(raw, where)
+    data = init_data(raw, where, base_dir, dtype, count)
+    placement = raw.get("placement", "main")
+    if not isinstance(placement, str):
+        raise where.fail("placement", "must be a string such as \"main\" or \"esram\"")
+    return BufferArg(name=name, data=data, placement=placement, read_only=bool(raw.get("read_only", False)))
+
+
+def init_data(raw, where: _Where, base_dir: Path, dtype: np.dtype, count: int) -> np.ndarray:
+    init = raw.get("init", "zeros")
+    if init not in INITS:
+        raise where.fail("init", f"{init!r} is not one of {', '.join(INITS)}")
+    if init == "zeros":
+        return np.zeros(count, dtype=dtype)
+    if init == "ones":
+        return np.ones(count, dtype=dtype)
+    if init == "ramp":
+        return np.arange(count, dtype=np.int64).astype(dtype)
+    if init == "random":
+        seed = raw.get("seed")
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            raise where.fail("seed", "init = \"random\" needs a non-negative integer seed")
+        return random_data(seed, dtype, count)
+    return _file_data(raw, where, base_dir, dtype, count)
+
+
+def random_data(seed: int, dtype: np.dtype, count: int) -> np.ndarray:
+    """PCG64(seed) raw 64-bit words: floats are the top 24 bits x 2^-24, integers the low bits of the width."""
+    words = np.random.PCG64(seed).random_raw(count).astype(np.uint64)
+    if dtype.kind == "f":
+        return ((words >> np.uint64(40)).astype(np.float64) * 2.0 ** -24).astype(dtype)
+    bits = dtype.itemsize * 8
+    low = words & np.uint64((1 << bits) - 1)
+    return low.astype(np.dtype(f"u{dtype.itemsize}")).view(dtype)
+
+
+def _file_data(raw, where, base_dir, dtype, count) -> np.ndarray:
+    rel = raw.get("path")
+    if not isinstance(rel, str):
+        raise where.fail("path", "init = \"file\" needs path = \"data.npy\" (relative to the launch file)")
+    file = (base_dir / rel) if not Path(rel).is_absolute() else Path(rel)
+    try:
+        data = np.load(file, allow_pickle=False)
+    except (OSError, ValueError) as err:
+        raise where.fail("path", f"cannot read {file} as a .npy array ({err})") from None
+    data = np.asarray(data).reshape(-1)
+    if data.size != count:
+        raise where.fail("count", f"is {count} but {file} holds {data.size} elements")
+    return data.astype(dtype)
+
+
+def parse_vector_dtype(name: Any, where: _Where) -> tuple[np.dtype, int]:
+    """"float4" -> (float32, 4); "float32" -> (float32, 1); OpenCL names (int, uint2 ...) accepted."""
+    if isinstance(name, str):
+        if name in DTYPES:
+            return DTYPES[name], 1
+        base = name.rstrip("0123456789")
+        width = name[len(base):]
+        base_dtype = DTYPES.get(base) or DTYPES.get(OPENCL_NAMES.get(base, ""))
+        if base_dtype is not None and (not width or int(width) in VECTOR_WIDTHS):
+            return base_dtype, int(width) if width else 1
+    raise where.fail("dtype", f"{name!r} is not a scalar type ({', '.join(DTYPES)}) or a vector of one "
+                              f"(e.g. float4, int2)")
+
+
+def _scalar(raw, name, where, base_dir) -> ScalarArg:
+    dtype, width = parse_vector_dtype(raw.get("dtype"), where)
+    value = raw.get("value")
+    if value is None:
+        raise where.fail("value", "missing; give a number, or a list for vector types")
+    items = value if isinstance(value, list) else [value]
+    if len(items) != width:
+        raise where.fail("value", f"dtype {raw.get('dtype')} needs {width} value(s), got {len(items)}")
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
+        raise where.fail("value", "must be numbers")
+    if dtype.kind in "iu" and not all(isinstance(v, int) for v in items):
+        raise where.fail("value", f"dtype {raw.get('dtype')} needs integers")
+    if dtype.kind in "iu":
+        info = np.iinfo(dtype)
+        if not all(info.min <= v <= info.max for v in items):
+            raise where.fail("value", f"out of range for {dtype.name} [{info.min}, {info.max}]")
+    array = np.array(items, dtype=dtype)
+    return ScalarArg(name=name, value=array if width > 1 else array.reshape(()))
+
+
+def _local(raw, name, where, base_dir) -> LocalArg:
+    size = raw.get("bytes")
+    if not isinstance(size, int) or isinstance(size, bool) or size <= 0:
+        raise where.fail("bytes", "a __local argument needs bytes = N (per workgroup), N > 0")
+    return LocalArg(name=name, bytes=size)
+
+
+def _image(raw, name, where, base_dir) -> ImageArg:
+    fmt = raw.get("format")
+    if fmt not in IMAGE_FORMATS:
+        raise where.fail("format", f"{fmt!r} is not one of {', '.join(IMAGE_FORMATS)}")
+    channels, dtype = IMAGE_FORMATS[fmt]
+    dims = []
+    for field in ("width", "height", "depth"):
+        value = raw.get(field, 1)
+        if not isinstance(value, int) or isinstance(value, bool) or value <= 0:
+            raise where.fail(field, "must be a positive integer")
+        dims.append(value)
+    width, height, depth = dims
+    count = width * height * depth * channels
+    data = init_data(raw, where, base_dir, np.dtype(dtype), count).reshape(depth, height, width, channels)
+    access = raw.get("access", "read_only")
+    if access not in ("read_only", "write_only"):
+        raise where.fail("access", "must be read_only or write_only")
+    return ImageArg(name=name, data=data, format=fmt, dims=3 if "depth" in raw and depth > 1 else 2, access=access)
+
+
+def _sampler(raw, name, where, base_dir) -> SamplerArg:
+    addressing = raw.get("addressing", "clamp_to_edge")
+    filtering = raw.get("filtering", "linear")
+    if addressing not in ("none", "clamp_to_edge", "clamp", "repeat", "mirrored_repeat"):
+        raise where.fail("addressing", "must be none, clamp_to_edge, clamp, repeat or mirrored_repeat")
+    if filtering not in ("nearest", "linear"):
+        raise where.fail("filtering", "must be nearest or linear")
+    return SamplerArg(name=name, normalized_coords=bool(raw.get("normalized_coords", True)),
+                      addressing=addressing, filtering=filtering)
