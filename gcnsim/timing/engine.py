@@ -38,6 +38,20 @@ class MemoryState:
         self.scalar = [ScalarCache(spec) for _ in range(groups)]
         self.icache = [InstructionCache(spec) for _ in range(-(-spec.cus // spec.icache_cus))]
 
+    def reset_counters(self) -> None:
+        """Zero the statistics (not the contents) so a dispatch in a sequence reports only its own traffic."""
+        for unit in self.vmem:
+            unit.busy_cycles = unit.requested_bytes = unit.l1_bytes = unit.instructions = 0
+            unit.l1.hits = unit.l1.misses = 0
+        self.l2.read_bytes = self.l2.write_bytes = 0
+        for sl in self.l2.slices:
+            sl.cache.hits = sl.cache.misses = 0
+        for pool in self.pools.values():
+            pool.read_bytes = pool.write_bytes = 0
+            pool.busy_cycles = 0.0
+        for cache in self.scalar + self.icache:
+            cache.cache.hits = cache.cache.misses = 0
+
     def invalidate_l1(self) -> None:
         for unit in self.vmem:
             unit.invalidate()
@@ -66,6 +80,7 @@ class Simulation(IssueLogic):
         self.costs = build_cost_table(program, spec)
         self.period = spec.issue_period_cycles
         self.memory = memory
+        memory.reset_counters()
         self.pools = memory.pools
         self.placement = dict(trace.buffer_placement)
         self.cus = [CuState(spec, i, memory, i * spec.simds) for i in range(spec.cus)]
