@@ -1,0 +1,173 @@
+"""gcnsim simulate: emulate a kernel (SOURCE --launch FILE.toml) or an effect's passes (EFFECT[:PASS]) on the GCN
+ISA emulator, optionally check every buffer against PoCL, and report the dispatch."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from gcnsim.compile import add_compile_arguments, compile_source, options_from_args
+from gcnsim.errors import BadInput, KernelFailure
+from gcnsim.jsonout import dumps, envelope
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("source", help="OpenCL C file (with --launch) or EFFECT[:PASS] (see `gcnsim effects`)")
+    parser.add_argument("--launch", default=None, help="launch file (TOML) for a SOURCE (docs/emulator.md)")
+    add_compile_arguments(parser)
+    parser.add_argument("--variant", default="default", help="effect variant ('+' combines)")
+    parser.add_argument("--size", default="full", help="effect scene size: small | full (default full)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a target parameter (repeatable)")
+    parser.add_argument("--check", action="store_true", help="also run on PoCL and compare every buffer")
+    parser.add_argument("--max-instructions", type=int, default=None, metavar="N",
+                        help="per-wave instruction budget before a wave counts as runaway (default 1,000,000)")
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+
+
+def run(args) -> int:
+    from gcnsim.targets import load_target, parse_set_options, target_config, with_overrides
+
+    target = with_overrides(load_target(args.target), parse_set_options(args.overrides))
+    if args.max_instructions is not None and args.max_instructions <= 0:
+        raise BadInput(f"--max-instructions {args.max_instructions}: give a positive instruction count")
+    if args.launch is not None or Path(args.source).suffix:
+        doc = _simulate_source(args, target)
+        failed = doc["check"] == "fail"
+    else:
+        doc = _simulate_effect(args, target)
+        failed = any(p["check"] == "fail" for p in doc["passes"])
+    doc = envelope(doc, target_config=target_config(target))
+    print(dumps(doc) if args.json else _render(doc))
+    if failed:
+        raise KernelFailure("--check: the emulator's buffers differ from PoCL's (see above)") if not args.json \
+            else KernelFailure("--check failed: the emulator's buffers differ from PoCL's")
+    return 0
+
+
+def _simulate_source(args, target) -> dict:
+    from gcnsim.launchfile import load_launch
+
+    if args.launch is None:
+        raise BadInput(f"{args.source}: simulating a source file needs --launch FILE.toml (docs/emulator.md)")
+    launch = load_launch(args.launch)
+    options = options_from_args(args)
+    if options.kernel and options.kernel != launch.kernel:
+        raise BadInput(f"--kernel {options.kernel} differs from the launch file's kernel {launch.kernel}")
+    kernel = compile_source(args.source, target, kernel=launch.kernel, defines=options.defines,
+                            include_dirs=options.include_dirs, denormals=options.denormals,
+                            compiler=options.compiler, debug_info=options.debug_info)[0]
+    reference = None
+    if args.check:
+        from gcnsim.pocl import run_launch
+        reference = lambda: run_launch(args.source, launch, defines=dict(options.defines),  # noqa: E731
+                                       include_dirs=options.include_dirs)
+    doc = {"source": str(args.source), "launch": str(args.launch), "target": target.name}
+    doc.update(_dispatch(kernel, launch, target, args, reference))
+    return doc
+
+
+def _simulate_effect(args, target) -> dict:
+    from effects.registry import get_effect
+    from effects.runner import pass_launches, source_path
+
+    name, _, pass_name = args.source.partition(":")
+    effect = get_effect(name)
+    variant, _ = effect.parse_variant(args.variant)
+    effect.check_size(args.size)
+    pairs = pass_launches(effect.name, variant, args.size)
+    if pass_name:
+        pairs = [(s, l) for s, l in pairs if s.name == pass_name]
+        if not pairs:
+            names = ", ".join(s.name for s, _ in pass_launches(effect.name, variant, args.size))
+            raise BadInput(f"effect {effect.name} (variant {variant}) has no pass '{pass_name}'; passes: {names}")
+    options = options_from_args(args)
+    passes = []
+    for spec, launch in pairs:
+        path = source_path(spec)
+        kernel = compile_source(path, target, kernel=spec.kernel, defines=dict(spec.defines),
+                                denormals=options.denormals)[0]
+        reference = None
+        if args.check:
+            from gcnsim.pocl import run_launch
+            reference = (lambda p=path, l=launch, d=dict(spec.defines): run_launch(p, l, defines=d))
+        entry = {"pass": spec.name, "source": str(spec.source)}
+        entry.update(_dispatch(kernel, launch, target, args, reference))
+        passes.append(entry)
+    doc = {"effect": effect.name, "variant": variant, "size": args.size, "target": target.name, "passes": passes}
+    doc.update(_effect_timing(passes, target))
+    return doc
+
+
+def _dispatch(kernel, launch, target, args, reference) -> dict:
+    """Emulate one dispatch (and check it against PoCL when `reference` is given)."""
+    from gcnsim.emu import DEFAULT_MAX_INSTRUCTIONS, emulate
+    from gcnsim.emu.check import compare_outputs
+    from gcnsim.isa import program_from_kernel
+
+    program = program_from_kernel(kernel)
+    budget = args.max_instructions or DEFAULT_MAX_INSTRUCTIONS
+    result = emulate(kernel, launch, program, max_instructions=budget, progress=_progress_bar(kernel.name))
+    entry = {"kernel": kernel.name, "generation": program.generation, "mcpu": kernel.mcpu,
+             "global": list(launch.global_size), "local": list(launch.local_size),
+             "workgroups": int(result.waves // max(1, result.trace.waves_per_group if result.trace else 1)),
+             "waves": result.waves, "wave_instructions": result.wave_instructions,
+             "emulation_seconds": round(result.seconds, 3), "vgprs": kernel.vgprs, "sgprs": kernel.sgprs,
+             "lds_bytes": kernel.lds_bytes}
+    if reference is None:
+        entry["check"] = "skipped"
+        entry["buffers"] = []
+    else:
+        checks = compare_outputs(result.outputs, reference())
+        entry["check"] = "pass" if all(c.ok for c in checks) else "fail"
+        entry["buffers"] = [{"name": c.name, "ok": c.ok, "elements": c.elements, "mismatches": c.mismatches,
+                             "first_index": c.first_index, "emulator": c.emulator_value, "pocl": c.pocl_value,
+                             "max_ulps": c.max_ulps, "summary": c.describe()} for c in checks]
+    entry.update(_timing(result.trace, program, target))
+    return entry
+
+
+def _timing(trace, program, target) -> dict:
+    """TIMING HOOK (the lead adds the timing model's fields here: cycles, time_ms, utilisation ...) via
+    gcnsim.timing.simulate_dispatch(trace, program, target). The emulator itself reports no time."""
+    return {}
+
+
+def _effect_timing(passes: list[dict], target) -> dict:
+    """TIMING HOOK for effects: "total_ms" (the passes' time plus the cost between dispatches) goes here."""
+    return {}
+
+
+def _progress_bar(name: str):
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+    bar = {"bar": None}
+
+    def update(done: int, total: int):
+        if bar["bar"] is None:
+            bar["bar"] = tqdm(total=total, desc=f"emulating {name}", unit="group", file=sys.stderr, leave=False)
+        bar["bar"].n = done
+        bar["bar"].refresh()
+        if done >= total:
+            bar["bar"].close()
+    return update
+
+
+def _render(doc: dict) -> str:
+    if "passes" in doc:
+        lines = [f"{doc['effect']} ({doc['variant']}, {doc['size']}) on {doc['target']}:"]
+        for entry in doc["passes"]:
+            lines.append(f"  {entry['pass']}: " + _summary(entry))
+            lines += [f"      {b['summary']}" for b in entry["buffers"] if not b["ok"]]
+        return "\n".join(lines)
+    lines = [f"{doc['kernel']} ({doc['source']}) on {doc['target']}: " + _summary(doc)]
+    lines += [f"  {b['summary']}" for b in doc["buffers"]]
+    return "\n".join(lines)
+
+
+def _summary(entry: dict) -> str:
+    text = (f"{entry['generation']} ({entry['mcpu']}), {entry['waves']} waves, {entry['wave_instructions']} "
+            f"wave-instructions emulated in {entry['emulation_seconds']:.2f} s; check vs PoCL: {entry['check']}")
+    if "time_ms" in entry:
+        text += f"; {entry['time_ms']:.3f} ms"
+    return text
