@@ -68,7 +68,7 @@ def _simulate_source(args, target) -> dict:
 
 def _simulate_effect(args, target) -> dict:
     from effects.registry import get_effect
-    from effects.runner import pass_launches, source_path
+    from effects.runner import INCLUDE_DIRS, pass_launches, source_path
 
     name, _, pass_name = args.source.partition(":")
     effect = get_effect(name)
@@ -85,11 +85,12 @@ def _simulate_effect(args, target) -> dict:
     for spec, launch in pairs:
         path = source_path(spec)
         kernel = compile_source(path, target, kernel=spec.kernel, defines=dict(spec.defines),
-                                denormals=options.denormals)[0]
+                                include_dirs=[str(d) for d in INCLUDE_DIRS], denormals=options.denormals)[0]
         reference = None
         if args.check:
             from gcnsim.pocl import run_launch
-            reference = (lambda p=path, l=launch, d=dict(spec.defines): run_launch(p, l, defines=d))
+            reference = (lambda p=path, l=launch, d=dict(spec.defines):
+                         run_launch(p, l, defines=d, include_dirs=INCLUDE_DIRS))
         entry = {"pass": spec.name, "source": str(spec.source)}
         entry.update(_dispatch(kernel, launch, target, args, reference))
         passes.append(entry)

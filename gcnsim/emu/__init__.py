@@ -16,7 +16,7 @@ import numpy as np
 from gcnsim.compile.kernel import CompiledKernel
 from gcnsim.errors import BadInput
 from gcnsim.isa.instruction import Program
-from gcnsim.launch import BufferArg, Launch
+from gcnsim.launch import BufferArg, ImageArg, Launch, SamplerArg
 
 from . import abi, rodata
 from .executor import CODE_BASE, BatchEnv, EmulatorFault, RunawayWave, run_batch
@@ -101,6 +101,9 @@ def emulate(kernel: CompiledKernel, launch: Launch, program: Program | None = No
         if isinstance(arg, BufferArg):
             raw = run.memory.read_back(run.buffer_allocs[arg.name])
             outputs[arg.name] = raw.view(arg.data.dtype).reshape(arg.data.shape).copy()
+        elif isinstance(arg, ImageArg) and arg.access != "read_only":
+            raw = run.memory.read_back(run.buffer_allocs[arg.name])
+            outputs[arg.name] = raw.view(arg.data.dtype).reshape(arg.data.shape).copy()
     trace = None
     if record:
         trace = DispatchTrace(kernel=kernel.name, global_size=tuple(launch.global_size),
@@ -139,6 +142,19 @@ def _lay_out_memory(run: _Run, kernel: CompiledKernel, launch: Launch) -> dict[s
             alloc = mem.allocate(arg.name, arg.data, "global")
             run.buffer_allocs[arg.name] = alloc
             addresses[arg.name] = alloc.base
+        elif isinstance(arg, ImageArg):
+            from gcnsim.compile.imagelib import image_descriptor
+            depth, height, width, _ = arg.data.shape
+            alloc = mem.allocate(arg.name, np.ascontiguousarray(arg.data), "image")
+            run.buffer_allocs[arg.name] = alloc
+            words = image_descriptor(address=alloc.base, width=width, height=height, depth=depth, format=arg.format,
+                                     dims=arg.dims)
+            addresses[arg.name] = mem.allocate(f"{arg.name} (T#)", np.array(words, "<u4"), "constant").base
+        elif isinstance(arg, SamplerArg):
+            from gcnsim.compile.imagelib import SamplerState, sampler_descriptor
+            words = sampler_descriptor(SamplerState(normalized_coords=arg.normalized_coords,
+                                                    addressing=arg.addressing, filtering=arg.filtering))
+            addresses[arg.name] = mem.allocate(f"{arg.name} (S#)", np.array(words, "<u4"), "constant").base
     for name, data in rodata.module_data(kernel).items():
         run.symbols[name] = mem.allocate(name, data, "constant").base
     if run.symbols:

@@ -11,7 +11,7 @@ import numpy as np
 from gcnsim.errors import KernelFailure
 from gcnsim.isa.instruction import Program
 
-from .memory import FlatMemory, OutOfBounds
+from .memory import BASE_ADDRESS, FlatMemory, OutOfBounds
 from .prepare import UnsupportedInstruction, prepare, unsupported
 from .state import M0, WaveState
 from .tracing import Recorder
@@ -84,6 +84,28 @@ class BatchEnv:
 
     def unsupported(self, ci, what: str) -> UnsupportedInstruction:
         return unsupported(self.run.program, ci.ins, what)
+
+    # ---- images -------------------------------------------------------------------------------------------
+    mem_base = BASE_ADDRESS
+
+    def check_image(self, ci, res, wave: int):
+        try:
+            self.mem.check(np.array([res.base], dtype=np.uint64), res.size_bytes)
+        except OutOfBounds as err:
+            self.fault(ci, wave * 64, res.base, res.size_bytes, err.allocation, "image")
+
+    def record_image(self, ci, st, lanes, res, coords):
+        if self.recorder is None:
+            return
+        full = np.zeros(st.waves * 64, dtype=np.uint64)
+        x = np.clip(np.asarray(coords[0], dtype=np.float64) * (res.width if coords[0].dtype.kind == "f" else 1),
+                    0, res.width - 1).astype(np.int64)
+        y = np.clip(np.asarray(coords[1], dtype=np.float64) * (res.height if coords[1].dtype.kind == "f" else 1),
+                    0, res.height - 1).astype(np.int64) if len(coords) > 1 else 0
+        full[lanes] = (res.base + (y * res.pitch + x) * res.texel_bytes).astype(np.uint64)
+        use = np.zeros(st.waves * 64, dtype=bool)
+        use[lanes] = True
+        self.recorder.vector(st, use.reshape(st.waves, 64), full.reshape(st.waves, 64), res.texel_bytes, "image")
 
     # ---- LDS ----------------------------------------------------------------------------------------------
     def lds_load(self, flat: np.ndarray, dwords: int) -> np.ndarray:

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ops_mem as M
+from . import ops_mimg as I
 from . import ops_valu as V
 from .semantics import ALL, G8, G67, G78, _add
 
@@ -250,6 +251,14 @@ for suffix, op in _DS_ATOMICS.items():
 _add("DS", "ds_wrxchg_rtn_b32", M.ds_atomic("swap", True))
 _add("DS", "ds_swizzle_b32", M.ds_swizzle, note="bit-mask and quad-permute modes")
 _add("DS", "ds_bpermute_b32", M.ds_bpermute, generations=G8)
+
+
+# ---- MIMG ----------------------------------------------------------------------------------------------------
+for name in ("image_sample", "image_sample_lz", "image_sample_l", "image_sample_level"):
+    _add("MIMG", name, I.image_sample, note="T# + S#: point/bilinear/trilinear, wrap/mirror/clamp/border, level 0")
+_add("MIMG", "image_load", I.image_load, note="unfiltered; out-of-range coordinates read 0")
+_add("MIMG", "image_load_mip", I.image_load, note="level 0 only")
+_add("MIMG", "image_store", I.image_store, dsts=0, note="converted to the T# format; out-of-range dropped")
 
 
 def _div_fixup(q, d, n):
