@@ -81,8 +81,7 @@ def require_gcn(target: Target) -> None:
 def check_resources(target: Target, vgprs: int, sgprs: int, lds_bytes: int, group_size: int, kernel: str = "") -> None:
     """Impossible counts are bad input naming the kernel, the value and the target's limit."""
     who = f"kernel {kernel}" if kernel else "the kernel"
-    max_sgprs = target.sgpr.addressable + max(target.sgpr.extra_vcc, target.sgpr.extra_flat_scratch,
-                                              target.sgpr.extra_xnack)
+    max_sgprs = max_sgprs_per_wave(target)
     checks = [
         (vgprs < 0, f"{who}: VGPR count {vgprs} is negative"),
         (sgprs < 0, f"{who}: SGPR count {sgprs} is negative"),
@@ -90,8 +89,9 @@ def check_resources(target: Target, vgprs: int, sgprs: int, lds_bytes: int, grou
         (group_size <= 0, f"{who}: group size {group_size} must be at least 1 work-item"),
         (vgprs > target.vgpr.max_per_wave,
          f"{who}: {vgprs} VGPRs is over the {target.vgpr.max_per_wave} a wave can address on {target.name}"),
-        (sgprs > max_sgprs, f"{who}: {sgprs} SGPRs is over the {max_sgprs} a wave can use on {target.name} "
-                            f"({target.sgpr.addressable} addressable + VCC/FLAT_SCRATCH/XNACK)"),
+        (sgprs > max_sgprs, f"{who}: {sgprs} SGPRs is over the {max_sgprs} a wave can be given on {target.name} "
+                            f"({target.sgpr.addressable} addressable + VCC/FLAT_SCRATCH/XNACK, rounded up to the "
+                            f"granule of {target.sgpr.granule})"),
         (lds_bytes > target.lds.max_bytes_per_workgroup,
          f"{who}: {lds_bytes} bytes of LDS is over the {target.lds.max_bytes_per_workgroup} bytes a workgroup may "
          f"use on {target.name} ({target.generation})"),
@@ -102,6 +102,13 @@ def check_resources(target: Target, vgprs: int, sgprs: int, lds_bytes: int, grou
     for bad, message in checks:
         if bad:
             raise BadInput(message)
+
+
+def max_sgprs_per_wave(target: Target) -> int:
+    """The largest SGPR count a wave can be given: addressable + the most extras, in whole granules (RADV reports
+    allocated counts, e.g. 112 on GFX8 for a shader at the 102-SGPR limit)."""
+    extras = max(target.sgpr.extra_vcc, target.sgpr.extra_flat_scratch, target.sgpr.extra_xnack)
+    return align(target.sgpr.addressable + extras, target.sgpr.granule)
 
 
 def groups_per_cu_by_workgroup(target: Target, waves_per_group: int) -> int:
