@@ -92,14 +92,16 @@ def _simulate_effect(args, target) -> dict:
             reference = (lambda p=path, l=launch, d=dict(spec.defines):
                          run_launch(p, l, defines=d, include_dirs=INCLUDE_DIRS))
         entry = {"pass": spec.name, "source": str(spec.source)}
-        entry.update(_dispatch(kernel, launch, target, args, reference))
+        tol = spec.tolerance
+        entry.update(_dispatch(kernel, launch, target, args, reference, max_abs=tol.max_abs, max_rel=tol.max_rel,
+                               max_bad_fraction=tol.max_bad_fraction))
         passes.append(entry)
     doc = {"effect": effect.name, "variant": variant, "size": args.size, "target": target.name, "passes": passes}
     doc.update(_effect_timing(passes, target))
     return doc
 
 
-def _dispatch(kernel, launch, target, args, reference) -> dict:
+def _dispatch(kernel, launch, target, args, reference, **tolerance) -> dict:
     """Emulate one dispatch (and check it against PoCL when `reference` is given)."""
     from gcnsim.emu import DEFAULT_MAX_INSTRUCTIONS, emulate
     from gcnsim.emu.check import compare_outputs
@@ -118,7 +120,7 @@ def _dispatch(kernel, launch, target, args, reference) -> dict:
         entry["check"] = "skipped"
         entry["buffers"] = []
     else:
-        checks = compare_outputs(result.outputs, reference())
+        checks = compare_outputs(result.outputs, reference(), **tolerance)
         entry["check"] = "pass" if all(c.ok for c in checks) else "fail"
         entry["buffers"] = [{"name": c.name, "ok": c.ok, "elements": c.elements, "mismatches": c.mismatches,
                              "first_index": c.first_index, "emulator": c.emulator_value, "pocl": c.pocl_value,

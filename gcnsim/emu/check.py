@@ -23,6 +23,10 @@ class BufferCheck:
     max_ulps: float = 0.0
 
     def describe(self) -> str:
+        if self.ok and self.mismatches:
+            return (f"{self.name}: {self.mismatches} of {self.elements} elements differ, within the pass's allowed "
+                    f"fraction (first at index {self.first_index}: emulator {self.emulator_value!r}, PoCL "
+                    f"{self.pocl_value!r})")
         if self.ok:
             extra = f" (max {self.max_ulps:.0f} ulp)" if self.max_ulps else ""
             return f"{self.name}: {self.elements} elements match{extra}"
@@ -45,7 +49,10 @@ def ulp_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def compare_buffer(name: str, emulated: np.ndarray, reference: np.ndarray, *, ulps: int = FLOAT_ULPS,
-                   abs_fraction: float = FLOAT_ABS_FRACTION) -> BufferCheck:
+                   abs_fraction: float = FLOAT_ABS_FRACTION, max_abs: float = 0.0, max_rel: float = 0.0,
+                   max_bad_fraction: float = 0.0) -> BufferCheck:
+    """max_abs/max_rel/max_bad_fraction: an effect pass's declared tolerance (effects.base.Tolerance), which also
+    admits an element (floats), and the fraction of elements allowed to differ (a search step flipping)."""
     a = np.asarray(emulated).reshape(-1)
     b = np.asarray(reference).reshape(-1)
     if a.shape != b.shape or a.dtype != b.dtype:
@@ -56,7 +63,9 @@ def compare_buffer(name: str, emulated: np.ndarray, reference: np.ndarray, *, ul
         scale = float(np.abs(b[finite]).max()) if finite.any() else 0.0
         with np.errstate(invalid="ignore"):
             close = np.abs(a.astype(np.float64) - b.astype(np.float64)) <= abs_fraction * scale
-        ok = (dist <= ulps) | close | (a == b)
+        with np.errstate(invalid="ignore"):
+            declared = np.abs(a.astype(np.float64) - b.astype(np.float64)) <= max_abs + max_rel * np.abs(b)
+        ok = (dist <= ulps) | close | declared | (a == b)
         bad = np.flatnonzero(~ok)
         max_ulps = float(dist[np.isfinite(dist)].max()) if np.isfinite(dist).any() else 0.0
     else:
@@ -65,7 +74,8 @@ def compare_buffer(name: str, emulated: np.ndarray, reference: np.ndarray, *, ul
     if bad.size == 0:
         return BufferCheck(name, True, b.size, 0, max_ulps=max_ulps)
     i = int(bad[0])
-    return BufferCheck(name, False, b.size, int(bad.size), i, a[i].item(), b[i].item(), max_ulps)
+    passed = bad.size <= max_bad_fraction * b.size
+    return BufferCheck(name, passed, b.size, int(bad.size), i, a[i].item(), b[i].item(), max_ulps)
 
 
 def compare_outputs(emulated: dict, reference: dict, **tolerances) -> list[BufferCheck]:
