@@ -67,21 +67,31 @@ def kernel_resources(program: Program, kernel=None, *, vgprs: int | None = None,
 def simulate_dispatch(trace: DispatchTrace, program: Program, target: Any, *, progress: bool = False,
                       kernel=None, vgprs: int | None = None, sgprs: int | None = None, lds_bytes: int | None = None,
                       listeners: Iterable = (), memory: MemoryState | None = None,
-                      start_cycle: int = 0) -> SimResult:
+                      start_cycle: int = 0, cu_sample: int | None = None) -> SimResult:
     """Simulate one dispatch. `kernel` (a CompiledKernel) supplies the register and LDS allocation; `memory`
-    carries cache/DRAM state across dispatches (simulate_sequence uses it)."""
+    carries cache/DRAM state across dispatches (simulate_sequence uses it). `cu_sample=k` simulates only k CUs
+    with a k/N share of the shared resources and scales the counts (sampling.py; off by default)."""
+    from dataclasses import replace
     spec = timing_spec(target)
     if not trace.waves:
         raise BadInput(f"{trace.kernel}: the dispatch has no waves to simulate")
     _check_trace(trace, program)
     v, s, lds, notes = kernel_resources(program, kernel, vgprs=vgprs, sgprs=sgprs, lds_bytes=lds_bytes)
+    full_trace, full_spec = trace, spec
+    sampling = cu_sample is not None and 0 < cu_sample < spec.cus and memory is None
+    if sampling:
+        from .sampling import sampled_spec, sampled_trace
+        spec = sampled_spec(spec, int(cu_sample))
+        trace = sampled_trace(trace, full_spec.cus, int(cu_sample))
     res = WaveResources.for_kernel(spec, v, s, lds, trace.waves_per_group)
     sim = Simulation(trace, program, spec, res, memory or MemoryState(spec), start_cycle, listeners, progress)
     sim.run()
     result = build_result(sim, trace.kernel)
     if notes:
-        from dataclasses import replace
         result = replace(result, notes=notes)
+    if sampling:
+        from .sampling import scale_result
+        result = scale_result(result, full_trace, trace, full_spec, int(cu_sample))
     return result
 
 

@@ -78,6 +78,10 @@ class Simulation(IssueLogic):
                  memory: MemoryState, start_cycle: int, listeners=(), progress: bool = False):
         self.trace, self.program, self.spec, self.res = trace, program, spec, res
         self.costs = build_cost_table(program, spec)
+        c = self.costs
+        self.c_op, self.c_kind, self.c_uses, self.c_defs = c.op, c.kind, c.uses, c.defs
+        self.c_busy, self.c_flops, self.c_fetch, self.c_line = c.busy_cycles, c.flops_per_lane, c.fetch_penalty, \
+            c.icache_line
         self.period = spec.issue_period_cycles
         self.memory = memory
         memory.reset_counters()
@@ -103,7 +107,8 @@ class Simulation(IssueLogic):
 
     # --- helpers used by the sequencer ---
     def _align(self, t, index: int) -> int:
-        t = math.ceil(t)
+        if t.__class__ is not int:
+            t = math.ceil(t)
         return t + (index - t) % self.period
 
     def _schedule(self, simd: Simd, t) -> None:
@@ -142,6 +147,7 @@ class Simulation(IssueLogic):
                 self._wave_index.append(w)
                 if not w.pcs:
                     raise ValueError(f"wave {w.uid} of {self.trace.kernel} has an empty instruction stream")
+                w.kind = self.c_kind[w.pc]
                 w.ready = self._align(launch, s)
                 simd.waves.append(w)
                 self._schedule(simd, w.ready)
@@ -167,17 +173,23 @@ class Simulation(IssueLogic):
     def run(self) -> None:
         self._wave_index: list[Wave] = []
         self._place(self.start + self.spec.dispatch_overhead_cycles)
-        heap, simds = self.heap, self.simds
-        pop = heapq.heappop
+        heap, simds, period = self.heap, self.simds, self.period
+        pop, push = heapq.heappop, heapq.heappush
+        opportunity = self._opportunity
         while heap:
             t, uid = pop(heap)
             simd = simds[uid]
             if t != simd.scheduled:
                 continue
             simd.scheduled = INF
-            nxt = self._opportunity(simd, t)
+            nxt = opportunity(simd, t)
             if nxt != INF:
-                self._schedule(simd, nxt)
+                if nxt.__class__ is not int:
+                    nxt = math.ceil(nxt)
+                nxt += (simd.index - nxt) % period
+                if nxt < simd.scheduled:
+                    simd.scheduled = nxt
+                    push(heap, (nxt, uid))
         if self._bar is not None:
             self._bar.close()
         stuck = [w for w in self._wave_index if w.pos < len(w.pcs)]

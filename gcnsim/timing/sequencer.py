@@ -24,7 +24,7 @@ INF = float("inf")
 
 class Wave:
     __slots__ = ("uid", "group", "cu", "simd", "pcs", "execs", "mem", "pos", "ready", "reason", "acct", "vmq",
-                 "lgkm", "exp", "alu_done", "alu_defs", "line", "placed", "end")
+                 "lgkm", "exp", "alu_done", "alu_defs", "line", "placed", "end", "pc", "kind")
 
     def __init__(self, uid, group, cu, simd, pcs, execs, mem, placed, launch):
         self.uid, self.group, self.cu, self.simd = uid, group, cu, simd
@@ -41,6 +41,8 @@ class Wave:
         self.line = -1              # instruction-cache line of the last issued instruction
         self.placed = placed
         self.end = 0
+        self.pc = pcs[0] if pcs else 0   # the next instruction and its issue kind (cached: the hot loop reads them)
+        self.kind = 0
 
 
 class Group:
@@ -76,7 +78,7 @@ class IssueLogic:
         """Charge the wave's cycles [acct, t) to its current reason (and the instruction it waits for); switch."""
         d = t - w.acct
         if d > 0:
-            self.inst_cycles[w.pcs[w.pos] * WAVE_CATEGORIES + w.reason] += d
+            self.inst_cycles[w.pc * WAVE_CATEGORIES + w.reason] += d
             if w.reason != ISSUED:      # the timeline derives "issued" from residency minus the waits
                 self.timeline.add(w.acct, t, w.reason)
             w.acct = t
@@ -90,42 +92,47 @@ class IssueLogic:
 
     def _opportunity(self, simd: Simd, t: int) -> float:
         """One issue opportunity of `simd` at cycle t; returns the next cycle it has something to try."""
-        kind_of, op_of, uses_of = self.costs.kind, self.costs.op, self.costs.uses
         cu = simd.cu
-        period = self.period
         valu_free = simd.valu_free
         used = 0
         nxt = INF
+        retry = False           # some ready wave lost its slot: try again next opportunity
         finished = None
         for w in simd.waves:
-            if w.ready > t:
-                if w.ready < nxt:
-                    nxt = w.ready
+            r = w.ready
+            if r > t:
+                if r < nxt:
+                    nxt = r
                 continue
-            pc = w.pcs[w.pos]
-            k = kind_of[pc]
-            # fast paths: the slot of this kind is taken, or the SIMD's VALU is busy (the common ALU-bound case)
-            if k & used or (k == 1 and valu_free > t):
-                reason = ISSUED if (k == 1 and simd.valu_owner is w and valu_free > t) else CONFLICT
-                if w.reason != reason:
-                    self._charge(w, t, reason)
-                again = valu_free if (k == 1 and valu_free > t and not k & used) else t + period
-                if again < nxt:
-                    nxt = again
+            k = w.kind
+            if k & used:
+                if w.reason != CONFLICT:
+                    self._charge(w, t, CONFLICT)
+                retry = True
                 continue
-            op = op_of[pc]
-            if k != 1:
-                blocked = self._blocked(w, simd, cu, pc, k, op, t)
+            if k == 1:
+                if valu_free > t:
+                    reason = ISSUED if simd.valu_owner is w else CONFLICT
+                    if w.reason != reason:
+                        self._charge(w, t, reason)
+                    if valu_free < nxt:
+                        nxt = valu_free
+                    continue
+                op = 0
+            else:
+                op = self.c_op[w.pc]
+                blocked = self._blocked(w, simd, cu, w.pc, k, op, t)
                 if blocked:
                     if blocked < nxt:
                         nxt = blocked
                     continue
-            if w.alu_done > t and w.alu_defs and (uses_of[pc] & w.alu_defs):
+            if w.alu_done > t and w.alu_defs and (self.c_uses[w.pc] & w.alu_defs):
                 r = self._wait(w, t, DEPENDENCY, w.alu_done)
-                nxt = min(nxt, r)
+                if r < nxt:
+                    nxt = r
                 continue
             used |= k
-            self._issue(w, simd, cu, pc, op, t)
+            self._issue(w, simd, cu, w.pc, op, t)
             valu_free = simd.valu_free
             if op == OP_ENDPGM:
                 finished = [w] if finished is None else finished + [w]
@@ -135,7 +142,9 @@ class IssueLogic:
             for w in finished:
                 simd.waves.remove(w)
                 self._wave_done(w)
-        return nxt if nxt > t else t + period
+        if retry or nxt <= t:
+            return t + self.period
+        return nxt
 
     def _blocked(self, w, simd, cu, pc, k, op, t):
         """0 if a non-VALU wave may issue now, else the cycle to look again (having charged the reason)."""
@@ -183,73 +192,85 @@ class IssueLogic:
         return 0
 
     def _issue(self, w: Wave, simd: Simd, cu, pc: int, op: int, t: int) -> None:
-        self._charge(w, t, ISSUED)
-        costs = self.costs
+        """Issue the wave's next instruction at t: drive its unit, charge its cycles, advance the wave."""
+        d = t - w.acct
+        cells = self.inst_cycles
+        base = pc * WAVE_CATEGORIES
+        if d > 0:                                   # the wait that ends now, charged to this instruction
+            cells[base + w.reason] += d
+            if w.reason != ISSUED:
+                self.timeline.add(w.acct, t, w.reason)
+        self.issues[pc] += 1
         period = self.period
         cadence = period
-        pos = w.pos
-        self.issues[pc] += 1
-        if op == OP_VALU:
-            busy = costs.busy_cycles[pc]
+        if op == 0:                                 # VALU: the common case first
+            busy = self.c_busy[pc]
             simd.valu_free = t + busy
             simd.valu_owner = w
             simd.valu_busy += busy
-            self.flops += costs.flops_per_lane[pc] * w.execs[pos]
+            flops = self.c_flops[pc]
+            if flops:
+                self.flops += flops * w.execs[w.pos]
             w.alu_done = t + busy
-            w.alu_defs = costs.defs[pc]
-        elif op == OP_SALU:
-            cu.salu_issued += 1
-            w.alu_done = t + period
-            w.alu_defs = costs.defs[pc]
-        elif op <= OP_VATOMIC:          # SMEM and vector memory
-            self._memory(w, cu, pc, op, t, pos)
-        elif op == OP_LDS:
-            w.lgkm.append(cu.lds.issue(t, w.mem.get(pos), w.execs[pos]))
-            self.lds_bytes += w.execs[pos] * self._bytes_per_lane(w.mem.get(pos))
-        elif op == OP_GDS or op == OP_MESSAGE:
-            w.lgkm.append(t + self.spec.lds_latency_cycles)
-        elif op == OP_EXPORT:
-            cu.export_free = t + period
-            w.exp.append(t + self.spec.export_cycles)
-        elif op == OP_NOP or op == OP_SLEEP:
-            cadence = max(period, costs.wait_cycles[pc])
-        if self.listeners:
-            for listener in self.listeners:
-                listener.on_issue(t, w.uid, pc, cu.index, simd.index)
-        self._after_issue(w, simd, cu, pc, op, t, cadence)
-
-    def _after_issue(self, w, simd, cu, pc, op, t, cadence):
-        """Charge the issued cycles, the fetch penalty and any barrier wait; advance the wave."""
-        period = self.period
-        base = pc * WAVE_CATEGORIES
-        cells, timeline = self.inst_cycles, self.timeline
-        cells[base + ISSUED] += period
+            w.alu_defs = self.c_defs[pc]
+        else:
+            cadence = self._issue_other(w, cu, pc, op, t)
+        cells[base] += period
+        ready = t + cadence
         if cadence > period:
             cells[base + SLEEP] += cadence - period
-            timeline.add(t + period, t + cadence, SLEEP)
-        penalty = self.costs.fetch_penalty[pc]
-        line = self.costs.icache_line[pc]
+            self.timeline.add(t + period, ready, SLEEP)
+        penalty = self.c_fetch[pc]
+        line = self.c_line[pc]
         if line != w.line:
             # sequential prefetch: only a jump to a line no wave of the CU group fetched yet waits for the L2
-            if line != w.line + 1:
-                penalty += cu.icache.fetch_delay(line)
-            else:
-                cu.icache.fetch_delay(line)
+            delay = cu.icache.fetch_delay(line)
+            if line != w.line + 1 and delay:
+                penalty += delay
+                self.timeline.add(ready, ready + delay, FETCH)   # the 64-bit penalty shows as issued time
             w.line = line
-        ready = t + cadence
         if penalty:
-            end = self._align(ready + penalty, simd.index)
+            end = ready + penalty
+            end += (simd.index - end) % period
             cells[base + FETCH] += end - ready
-            timeline.add(ready, end, FETCH)
             ready = end
         w.acct = ready
         w.reason = CONFLICT       # if it does not issue as soon as it is ready, something else took the slot
         w.ready = ready
-        w.pos += 1
+        pos = w.pos + 1
+        w.pos = pos
+        if pos < len(w.pcs):
+            w.pc = w.pcs[pos]
+            w.kind = self.c_kind[w.pc]
+        if self.listeners:
+            for listener in self.listeners:
+                listener.on_issue(t, w.uid, pc, cu.index, simd.index)
         if op == OP_ENDPGM:
             w.end = ready
         elif op == OP_BARRIER and w.group.size > 1:
             self._barrier(w, ready)
+
+    def _issue_other(self, w: Wave, cu, pc: int, op: int, t: int) -> int:
+        """Everything but VALU; returns the wave's cadence (cycles until it may issue again)."""
+        pos = w.pos
+        if op == OP_SALU:
+            cu.salu_issued += 1
+            w.alu_done = t + self.period
+            w.alu_defs = self.c_defs[pc]
+        elif op <= OP_VATOMIC:          # SMEM and vector memory
+            self._memory(w, cu, pc, op, t, pos)
+        elif op == OP_LDS:
+            access = w.mem.get(pos)
+            w.lgkm.append(cu.lds.issue(t, access, w.execs[pos]))
+            self.lds_bytes += w.execs[pos] * self._bytes_per_lane(access)
+        elif op == OP_GDS or op == OP_MESSAGE:
+            w.lgkm.append(t + self.spec.lds_latency_cycles)
+        elif op == OP_EXPORT:
+            cu.export_free = t + self.period
+            w.exp.append(t + self.spec.export_cycles)
+        elif op == OP_NOP or op == OP_SLEEP:
+            return max(self.period, self.costs.wait_cycles[pc])
+        return self.period
 
     def _barrier(self, w: Wave, ready: int) -> None:
         group = w.group
