@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import Buffer, Effect, EffectPlan, Image, ImageSpec, Output, Panel, PassSpec, Sampler, Scalar, Tolerance
-from .scene import Camera, alley_boxes, alley_gbuffer, lit_colour, look_camera, perlin3, perlin_permutation
+from .scene import Camera, alley_boxes, alley_gbuffer, disk_cached, lit_colour, look_camera, perlin3
+from .scene import perlin_permutation
 from .scene import sample_linear_2d, sample_linear_3d, shadow_atlas, sun_cascades
 
 
@@ -105,21 +106,18 @@ PARAMS = FogParams()
 
 @functools.lru_cache(maxsize=2)
 def _scene(size: str) -> dict[str, np.ndarray]:
-    """The procedural inputs (cached per size): shadow atlas, depth and lit colour buffers, constants."""
-    spec = SIZES[size]
-    camera = CAMERA
-    boxes = alley_boxes()
-    cascades = CASCADES
-    atlas = shadow_atlas(cascades, boxes, spec.shadow_texels)
-    gbuffer = alley_gbuffer(camera, *spec.screen, boxes)
-    colour = lit_colour(gbuffer, cascades, atlas, LIGHTS)
-    scene = {"shadow_atlas": atlas, "cascades": cascades.packed(), "perm": perlin_permutation(1),
-             "lights": LIGHTS.astype(np.float32), "depth": gbuffer.depth,
-             "scene": np.concatenate([colour, np.ones(colour.shape[:2] + (1,))], axis=2).astype(np.float32),
-             "scene_rgb": colour.astype(np.float32)}
-    for array in scene.values():
-        array.setflags(write=False)
-    return scene
+    """The procedural inputs (cached per size, on disk too): shadow atlas, depth and lit colour buffers."""
+    def build():
+        spec = SIZES[size]
+        boxes = alley_boxes()
+        atlas = shadow_atlas(CASCADES, boxes, spec.shadow_texels)
+        gbuffer = alley_gbuffer(CAMERA, *spec.screen, boxes)
+        colour = lit_colour(gbuffer, CASCADES, atlas, LIGHTS)
+        return {"shadow_atlas": atlas, "cascades": CASCADES.packed(), "perm": np.array(perlin_permutation(1)),
+                "lights": LIGHTS.astype(np.float32), "depth": gbuffer.depth,
+                "scene": np.concatenate([colour, np.ones(colour.shape[:2] + (1,))], axis=2).astype(np.float32),
+                "scene_rgb": colour.astype(np.float32)}
+    return disk_cached("fog", size, build, __file__)
 
 
 def _build(choices: frozenset[str], size: str) -> EffectPlan:

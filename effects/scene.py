@@ -5,6 +5,7 @@ Everything is deterministic (fixed seeds, float32 arrays)."""
 from __future__ import annotations
 
 import functools
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -129,8 +130,8 @@ def sample_linear_2d(image: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndar
     x0, y0 = np.floor(x), np.floor(y)
     fx, fy = x - x0, y - y0
     x0, y0 = x0.astype(np.int64), y0.astype(np.int64)
-    xs = np.clip([x0, x0 + 1], 0, w - 1)
-    ys = np.clip([y0, y0 + 1], 0, h - 1)
+    xs = (np.clip(x0, 0, w - 1), np.clip(x0 + 1, 0, w - 1))
+    ys = (np.clip(y0, 0, h - 1), np.clip(y0 + 1, 0, h - 1))
     if image.ndim == 3:
         fx, fy = fx[..., None], fy[..., None]
     top = image[ys[0], xs[0]] * (1 - fx) + image[ys[0], xs[1]] * fx
@@ -151,8 +152,8 @@ def sample_linear_3d(volume: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.nda
     x0, y0 = np.floor(x), np.floor(y)
     fx, fy = (x - x0)[..., None], (y - y0)[..., None]
     x0, y0 = x0.astype(np.int64), y0.astype(np.int64)
-    xs = np.clip([x0, x0 + 1], 0, wd - 1)
-    ys = np.clip([y0, y0 + 1], 0, h - 1)
+    xs = (np.clip(x0, 0, wd - 1), np.clip(x0 + 1, 0, wd - 1))
+    ys = (np.clip(y0, 0, h - 1), np.clip(y0 + 1, 0, h - 1))
 
     def plane(zi):
         top = volume[zi, ys[0], xs[0]] * (1 - fx) + volume[zi, ys[0], xs[1]] * fx
@@ -318,3 +319,36 @@ def lit_colour(g: GBuffer, cascades: Cascades, atlas: np.ndarray, lights: np.nda
     glow = np.clip(view @ sun, 0.0, 1.0) ** 8
     sky = (0.45, 0.58, 0.85) + glow[..., None] * np.array([1.6, 1.3, 0.8])
     return np.where(g.sky[..., None], sky, colour)
+
+
+def disk_cached(name: str, size: str, build, module_file: str) -> dict[str, np.ndarray]:
+    """`build()`'s arrays, cached as .npz under cache_dir()/effects, keyed by the effect module's and this file's
+    contents (editing either rebuilds). Read-only arrays. A cache that cannot be written is only skipped."""
+    import hashlib
+
+    from gcnsim.paths import cache_dir
+
+    digest = hashlib.sha256()
+    for path in (module_file, __file__):
+        with open(path, "rb") as handle:
+            digest.update(handle.read())
+    path = cache_dir() / "effects" / f"{name}-{size}-{digest.hexdigest()[:16]}.npz"
+    arrays = None
+    if path.is_file():
+        try:
+            with np.load(path) as data:
+                arrays = {k: data[k] for k in data.files}
+        except (OSError, ValueError):
+            arrays = None
+    if arrays is None:
+        arrays = build()
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+            np.savez(tmp, **arrays)
+            os.replace(tmp, path)
+        except OSError:
+            pass
+    for array in arrays.values():
+        array.setflags(write=False)
+    return arrays
