@@ -156,6 +156,11 @@ def test_bad_inputs(tmp_path):
                                " o[0] = read_imageui(i, (int2)(0, 0)); }\n")
     with pytest.raises(BadInput, match="read_imageui"):
         compile_source(missing_builtin, "ps4")
+    helper = tmp_path / "call.cl"
+    helper.write_text("__attribute__((noinline)) float helper(float x) { return x * x + 1.0f; }\n"
+                      "__kernel void k(__global float *a) { a[0] = helper(a[1]); }\n")
+    with pytest.raises(BadInput, match="non-inlined function.*helper"):
+        compile_source(helper, "ps4")
     with pytest.raises(BadInput, match="unknown source type"):
         compile_source(big.rename(tmp_path / "big.txt"), "ps4")
 

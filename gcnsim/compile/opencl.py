@@ -28,6 +28,7 @@ CLANG = "clang-16"
 CLANG_PACKAGE = "clang-16"
 LIBCLC_AMDGCN = Path("/usr/lib/clc/tahiti-amdgcn--.bc")   # every <gpu>-amdgcn--.bc is a link to it
 MESA_KERNARG_OFFSET_BYTES = 36                           # explicit arguments start after 9 dwords (Mesa ABI)
+FRONTEND_VERSION = 2      # part of the cache key: bump when this module's reading of clang's output changes
 METADATA_MCPU = "bonaire"                                # HSA needs GFX7+; the argument layout is the same on all
 _LDS_LIMIT = re.compile(r"local memory \((\d+)\) exceeds limit \((\d+)\) in '([^']+)'")
 _CRASH = ("PLEASE submit a bug report", "Stack dump:", "LLVM ERROR", "UNREACHABLE")
@@ -82,7 +83,8 @@ def compile_opencl(source: Path, target: Any, *, defines=(), include_dirs=(), de
     extra = source_flags(defines, include_dirs)
     key = cache.make_key(source_path=source, include_dirs=include_dirs, defines=defines, flags=flags + extra,
                          mcpu=target.mcpu, compiler="clang", compiler_version=clang_version(),
-                         extra=[cache.library_stamp(LIBCLC_AMDGCN), str(libs[1].name), target.name])
+                         extra=[FRONTEND_VERSION, cache.library_stamp(LIBCLC_AMDGCN), str(libs[1].name),
+                                target.name])
     return cache.cached(key, lambda: _build(clang, source, target, flags, extra))
 
 
@@ -110,6 +112,11 @@ def _kernel_record(asm: AsmKernel, meta: dict, source: Path, target: Any, comman
     if calls:
         raise BadInput(f"{source}: kernel '{asm.name}' calls {', '.join(calls)}, which neither libclc nor gcnsim's "
                        f"image library provides for amdgcn (docs/images.md lists what is supported)")
+    callees = called_functions(asm.isa_text)
+    if callees:   # the callee's code is not part of the kernel's ISA: liveness and the emulator would be wrong
+        raise BadInput(f"{source}: kernel '{asm.name}' calls the non-inlined function(s) {', '.join(callees)} "
+                       f"(s_swappc_b64); gcnsim analyses single-function kernels: remove __attribute__((noinline)) "
+                       f"so clang inlines it")
     info = asm.info
     return CompiledKernel(
         name=asm.name, source_path=str(source), language="opencl", compiler="llvm", target=target.name,
@@ -214,6 +221,13 @@ def undefined_calls(isa_text: str, asm_text: str) -> list[str]:
     defined = {m.group(1) for line in asm_text.splitlines() if (m := _LABEL.match(line))}
     missing = sorted({m.group(1) for m in _CALL_SYMBOL.finditer(isa_text)} - defined)
     return [_demangle(name) for name in missing]
+
+
+def called_functions(isa_text: str) -> list[str]:
+    """Functions the kernel calls through s_swappc_b64 (defined in the same .s)."""
+    if "s_swappc_b64" not in isa_text:
+        return []
+    return sorted({_demangle(m.group(1)) for m in _CALL_SYMBOL.finditer(isa_text)})
 
 
 def _demangle(name: str) -> str:

@@ -20,8 +20,9 @@ from typing import Any
 
 from gcnsim.compile import cache
 from gcnsim.compile.kernel import CompiledKernel
-from gcnsim.compile.opencl import (MESA_KERNARG_OFFSET_BYTES, clang_version, find_clang, link_flags,
-                                   parse_amdgpu_config_asm, parse_hsa_metadata, run_clang, source_flags)
+from gcnsim.compile.opencl import (FRONTEND_VERSION, MESA_KERNARG_OFFSET_BYTES, clang_version, find_clang,
+                                   link_flags, parse_amdgpu_config_asm, parse_hsa_metadata, run_clang,
+                                   source_flags)
 from gcnsim.errors import BadInput, ToolchainError
 
 LIBCLC_DIR = Path("/usr/lib/clc")
@@ -59,7 +60,7 @@ def compile_terascale(source: Path, target: Any, *, defines=(), include_dirs=(),
     extra = source_flags(defines, include_dirs)
     key = cache.make_key(source_path=source, include_dirs=include_dirs, defines=defines, flags=flags + extra,
                          mcpu=target.mcpu, compiler="clang-r600", compiler_version=clang_version(),
-                         extra=[cache.library_stamp(library), target.name])
+                         extra=[FRONTEND_VERSION, cache.library_stamp(library), target.name])
     return cache.cached(key, lambda: _build(clang, source, target, flags, extra))
 
 
