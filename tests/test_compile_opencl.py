@@ -171,3 +171,17 @@ def test_missing_clang_names_the_package(monkeypatch, tmp_path):
     src.write_text("__kernel void k(__global float *a) { a[0] = 1.0f; }\n")
     with pytest.raises(ToolchainError, match="apt-get install clang-16"):
         compile_source(src, "ps4")
+
+
+def test_spills_equal_clangs_resource_remarks(tmp_path):
+    src = tmp_path / "spill.cl"
+    src.write_text((STARTER / "vgpr_pressure.cl").read_text().split("PRESSURE(live_16")[0] + "PRESSURE(p300, 300)\n")
+    (k,) = compile_source(src, "ps4")
+    remarks = subprocess.run(
+        ["clang-16", "-x", "cl", "-cl-std=CL1.2", "-target", "amdgcn--", "-mcpu=bonaire", "-O3", "-Xclang",
+         "-finclude-default-header", "-Xclang", "-fdenormal-fp-math-f32=preserve-sign", "-Xclang",
+         "-mlink-bitcode-file", "-Xclang", "/usr/lib/clc/tahiti-amdgcn--.bc", "-S", "-o", os.devnull,
+         "-Rpass-analysis=kernel-resource-usage", str(src)], capture_output=True, text=True, check=True).stderr
+    vgpr_spills = int(re.search(r"VGPRs Spill: (\d+)", remarks).group(1))
+    scratch = int(re.search(r"ScratchSize \[bytes/lane\]: (\d+)", remarks).group(1))
+    assert k.vgpr_spills == vgpr_spills > 0 and k.scratch_bytes == scratch > 0 and k.vgprs == 256
