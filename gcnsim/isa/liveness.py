@@ -11,6 +11,12 @@ from dataclasses import dataclass
 from gcnsim.isa.cfg import predecessors
 from gcnsim.isa.instruction import Program
 
+# Registers that may hold a value when a compute wave starts (GCN3 ISA 4.5 / Vega ISA 4.6 "Initial Kernel State"):
+# v0..v2 the work-item ids; up to 16 user SGPRs plus the work-group ids x/y/z, group info, scratch offset and
+# private segment size that COMPUTE_PGM_RSRC2 may enable after them.
+INPUT_VGPRS = 3
+INPUT_SGPRS = 22
+
 
 @dataclass(frozen=True)
 class Liveness:
@@ -94,11 +100,37 @@ def _block_dataflow(program: Program, defs: list[int], uses: list[int]) -> list[
     return live_out
 
 
-def _per_instruction(program: Program, file: str) -> tuple[list[int], list[int], list[int]]:
+def _maybe_defined(program: Program, defs: list[int], inputs: int) -> list[int]:
+    """Forward dataflow: registers written on at least one path from the entry (or kernel inputs), per block entry.
+    A register read on some path but never written before (LLVM's `implicit-def`, an undefined loop value) is live
+    in the backwards sense all the way up to the entry; it only holds a value where it may have been written."""
+    blocks = program.blocks
+    preds = predecessors(blocks)
+    out = [0] * len(blocks)
+    block_defs = [0] * len(blocks)
+    for blk in blocks:
+        for i in range(blk.start, blk.end):
+            block_defs[blk.index] |= defs[i]
+    avail_in = [0] * len(blocks)
+    changed = True
+    while changed:
+        changed = False
+        for blk in blocks:
+            a = inputs if blk.index == 0 else 0
+            for p in preds[blk.index]:
+                a |= out[p]
+            new_out = a | block_defs[blk.index]
+            if new_out != out[blk.index] or a != avail_in[blk.index]:
+                out[blk.index], avail_in[blk.index], changed = new_out, a, True
+    return avail_in
+
+
+def _per_instruction(program: Program, file: str, inputs: int) -> tuple[list[int], list[int], list[int]]:
     n = len(program.instructions)
     defs = [_mask(ins.defs, file) for ins in program.instructions]
     uses = [_mask(ins.uses, file) for ins in program.instructions]
     block_out = _block_dataflow(program, defs, uses)
+    avail_in = _maybe_defined(program, defs, inputs)
     live_in, live_out = [0] * n, [0] * n
     for blk in program.blocks:
         live = block_out[blk.index]
@@ -106,6 +138,11 @@ def _per_instruction(program: Program, file: str) -> tuple[list[int], list[int],
             live_out[i] = live
             live = (live & ~defs[i]) | uses[i]
             live_in[i] = live
+        avail = avail_in[blk.index]
+        for i in range(blk.start, blk.end):
+            live_in[i] &= avail
+            avail |= defs[i]
+            live_out[i] &= avail
     pressure = [max(bin(live_in[i]).count("1"), bin(live_out[i] | defs[i]).count("1")) for i in range(n)]
     return live_in, live_out, pressure
 
@@ -123,9 +160,11 @@ def _peak(program: Program, pressure: list[int]) -> tuple[int, int, str | None]:
     return peak, index, line
 
 
-def liveness(program: Program) -> Liveness:
-    v_in, v_out, v_p = _per_instruction(program, "vgpr")
-    s_in, s_out, s_p = _per_instruction(program, "sgpr")
+def liveness(program: Program, *, input_vgprs: int = INPUT_VGPRS, input_sgprs: int = INPUT_SGPRS) -> Liveness:
+    """Live registers at every instruction. input_vgprs/input_sgprs: how many of v0.. / s0.. hold values at the
+    kernel's start (the work-item ids; user and system SGPRs)."""
+    v_in, v_out, v_p = _per_instruction(program, "vgpr", (1 << input_vgprs) - 1)
+    s_in, s_out, s_p = _per_instruction(program, "sgpr", (1 << input_sgprs) - 1)
     vpeak, vidx, vline = _peak(program, v_p)
     speak, sidx, sline = _peak(program, s_p)
     return Liveness(kernel=program.kernel, vgpr_in=tuple(v_in), vgpr_out=tuple(v_out), sgpr_in=tuple(s_in),

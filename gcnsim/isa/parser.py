@@ -239,7 +239,7 @@ def _parse_line(raw: str, line_no: int, st: _State, rows: list, labels: dict) ->
         raise IsaParseError("malformed line (expected an opcode, a label or a directive)",
                             kernel=st.kernel, line=line_no, text=raw)
     try:
-        rows.append(_instruction(opcode, args, comment, line_no, raw, st))
+        rows.append(_instruction(opcode, args, comment, line_no, body, st))
     except ops.OperandError as exc:
         raise IsaParseError(f"{opcode}: {exc}", kernel=st.kernel, line=line_no, text=raw, opcode=opcode) from None
 
