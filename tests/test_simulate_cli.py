@@ -1,0 +1,73 @@
+"""gcnsim simulate end to end: a launch file on the emulator, --check against PoCL, --json, faults and runaways,
+an effect pass."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from gcnsim.paths import SHADERS_DIR
+
+LAUNCHES = SHADERS_DIR / "launches"
+pytestmark = [pytest.mark.toolchain, pytest.mark.pocl]
+
+
+def test_copy_check_passes_in_text(run_cli):
+    code, out, err = run_cli(["simulate", LAUNCHES / "copy.cl", "--launch", LAUNCHES / "copy.toml", "--check"])
+    assert code == 0, err
+    assert "check vs PoCL: pass" in out and "dst: 1000 elements match" in out and "gfx7 (bonaire)" in out
+
+
+def test_json_document(run_cli):
+    code, out, err = run_cli(["simulate", LAUNCHES / "alu.cl", "--launch", LAUNCHES / "alu.toml", "--check",
+                              "--target", "r9-nano", "--json"])
+    assert code == 0, err
+    doc = json.loads(out)
+    for key in ("version", "model", "toolchain", "target_config"):
+        assert key in doc
+    assert doc["check"] == "pass" and doc["generation"] == "gfx8" and doc["target"] == "r9-nano"
+    assert doc["waves"] == 8 and doc["wave_instructions"] > 1000
+    assert {b["name"] for b in doc["buffers"]} >= {"out_f", "out_u", "out_i"}
+
+
+def test_without_check_is_skipped(run_cli):
+    code, out, _ = run_cli(["simulate", LAUNCHES / "copy.cl", "--launch", LAUNCHES / "copy.toml", "--json",
+                            "--target", "hd7970"])
+    assert code == 0 and json.loads(out)["check"] == "skipped"
+
+
+def test_out_of_bounds_fault_exits_1_naming_the_buffer(run_cli, tmp_path):
+    text = (LAUNCHES / "copy.toml").read_text().replace('name = "dst"\ntype = "buffer"\ndtype = "float32"\n'
+                                                       'count = 1000', 'name = "dst"\ntype = "buffer"\n'
+                                                       'dtype = "float32"\ncount = 100')
+    launch = tmp_path / "short.toml"
+    launch.write_text(text)
+    code, _, err = run_cli(["simulate", LAUNCHES / "copy.cl", "--launch", launch])
+    assert code == 1
+    assert "workgroup (1, 0, 0), wave 0, lane 36" in err and "argument 'dst'" in err and "400 bytes" in err
+    assert "buffer_store_dword" in err
+
+
+def test_runaway_wave_exits_1_naming_the_loop(run_cli):
+    code, _, err = run_cli(["simulate", LAUNCHES / "spin.cl", "--launch", LAUNCHES / "spin.toml",
+                            "--max-instructions", "3000"])
+    assert code == 1 and "more than 3000 instructions" in err and "back-branching at PC" in err
+
+
+def test_bad_input_exits_2(run_cli, tmp_path):
+    code, _, err = run_cli(["simulate", LAUNCHES / "copy.cl"])
+    assert code == 2 and "--launch" in err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('kernel = "copy"\nglobal = [64]\nlocal = [64]\n')
+    code, _, err = run_cli(["simulate", LAUNCHES / "copy.cl", "--launch", bad])
+    assert code == 2 and "arguments" in err
+    code, _, err = run_cli(["simulate", "fog:nonexistent", "--size", "small"])
+    assert code == 2 and "no pass" in err
+
+
+def test_effect_pass_with_check(run_cli):
+    code, out, err = run_cli(["simulate", "fog:accumulate", "--size", "small", "--check", "--json"])
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["effect"] == "fog" and [p["pass"] for p in doc["passes"]] == ["accumulate"]
+    assert doc["passes"][0]["check"] == "pass" and "target_config" in doc
