@@ -59,6 +59,11 @@ def _fields(kernel: CompiledKernel) -> dict:
     return {f.name: getattr(kernel, f.name) for f in fields(kernel)}
 
 
+# RADV statistics already on the resource lines above
+_SHOWN_STATISTICS = {"SGPRs", "VGPRs", "Spilled SGPRs", "Spilled VGPRs", "Code size", "LDS size", "Scratch size",
+                     "Subgroups per SIMD"}
+
+
 def summary(kernel: CompiledKernel) -> str:
     """A few readable lines: who compiled what for which GPU, the resources, the arguments."""
     lines = [f"{kernel.name}  ({kernel.source_path} for {kernel.target} = {kernel.mcpu}; {kernel.isa_source})"]
@@ -69,6 +74,9 @@ def summary(kernel: CompiledKernel) -> str:
     lines.append(f"  spills: {kernel.vgpr_spills} VGPRs, {kernel.sgpr_spills} SGPRs   compiler occupancy: {occupancy}")
     if kernel.reqd_work_group_size:
         lines.append("  reqd_work_group_size: " + "x".join(str(n) for n in kernel.reqd_work_group_size))
+    extra = [(name, value) for name, value in kernel.statistics.items() if name not in _SHOWN_STATISTICS]
+    if extra:
+        lines.append("  statistics: " + ", ".join(f"{name} {value:g}" for name, value in extra[:12]))
     if kernel.kernel_args:
         lines.append("  args: " + ", ".join(_arg_text(a) for a in kernel.kernel_args))
     return "\n".join(lines)
