@@ -71,3 +71,16 @@ def test_effects_listing(run_cli):
     assert "accumulate" in rows["fog"]["passes"] and rows["pom"]["passes"] == ["pom"]
     code, text, _ = run_cli(["effects"])
     assert code == 0 and "fog:" in text and "unroll-full" in text
+
+
+def test_run_json_is_deterministic(run_cli, tmp_path, monkeypatch):
+    path = tmp_path / "toy.cl"
+    path.write_text(KERNELS)
+    toy = _toy_effect(path)
+    monkeypatch.setattr(registry, "get_effect", lambda name: toy)
+    monkeypatch.setattr(runner, "get_effect", lambda name: toy)
+    first = run_cli(["run", "toy", "--size", "small", "--out", tmp_path / "o", "--json"])
+    second = run_cli(["run", "toy", "--size", "small", "--out", tmp_path / "o", "--json"])
+    assert first[0] == 0 and first[1] == second[1]
+    code, text, _ = run_cli(["run", "toy", "--size", "small", "--out", tmp_path / "o"])
+    assert code == 0 and "reference check pass" in text and "PoCL s" in text

@@ -33,11 +33,12 @@ def run(args) -> int:
     if args.json:
         print(dumps(envelope(doc)))
     else:
-        _print_table(doc)
+        _print_table(doc, result)
     return EXIT_OK if result.reference_check == "pass" else EXIT_FAILED
 
 
 def result_document(result) -> dict:
+    """The run as JSON fields; deterministic (no timings: the same run prints the same bytes)."""
     passes = []
     for p in result.passes:
         passes.append({"name": p.name, "kernel": p.kernel, "source": p.source, "launch": p.launch,
@@ -45,21 +46,21 @@ def result_document(result) -> dict:
                        "bad_fraction": p.bad_fraction,
                        "tolerance": {"max_abs": p.tolerance.max_abs, "max_rel": p.tolerance.max_rel,
                                      "max_bad_fraction": p.tolerance.max_bad_fraction},
-                       "reference_check": "pass" if p.passed else "fail",
-                       "pocl_seconds": round(p.pocl_seconds, 4), "outputs": list(p.outputs)})
+                       "reference_check": "pass" if p.passed else "fail", "outputs": list(p.outputs)})
     return {"effect": result.effect, "variant": result.variant, "size": result.size,
             "reference_check": result.reference_check, "passes": passes,
             "outputs": [str(path) for path in result.outputs]}
 
 
-def _print_table(doc: dict) -> None:
+def _print_table(doc: dict, result) -> None:
     print(f"{doc['effect']} (variant {doc['variant']}, size {doc['size']}): reference check {doc['reference_check']}")
     print(f"  {'pass':<16} {'grid':<16} {'group':<10} {'max_abs_err':>11} {'max_rel_err':>11} {'bad':>7} "
           f"{'PoCL s':>7}  check")
+    seconds = {p.name: p.pocl_seconds for p in result.passes}
     for p in doc["passes"]:
         grid = "x".join(map(str, p["launch"]["global"]))
         group = "x".join(map(str, p["launch"]["local"]))
         print(f"  {p['name']:<16} {grid:<16} {group:<10} {p['max_abs_err']:>11.3g} {p['max_rel_err']:>11.3g} "
-              f"{p['bad_fraction']:>7.2%} {p['pocl_seconds']:>7.3f}  {p['reference_check']}")
+              f"{p['bad_fraction']:>7.2%} {seconds[p['name']]:>7.3f}  {p['reference_check']}")
     for path in doc["outputs"]:
         print(f"  wrote {path}")
