@@ -26,6 +26,7 @@ from gcnsim.compile import cache
 from gcnsim.compile.kernel import CompiledKernel
 from gcnsim.compile.options import define_flags, parse_defines
 from gcnsim.errors import BadInput, ToolchainError
+from gcnsim.paths import REPO_ROOT
 
 ICD_JSON = "/usr/share/vulkan/icd.d/radeon_icd.x86_64.json"
 WORKER = Path(__file__).with_name("radv_worker.py")
@@ -272,8 +273,10 @@ def worker_env(family: str, compiler: str, runtime_dir: str) -> dict[str, str]:
     if compiler == "llvm":
         env["RADV_DEBUG"] = "llvm"
     stand_in = _clrxdisasm_dir()
-    if stand_in:
+    if stand_in:   # ACO's GFX6/7 disassembly calls `clrxdisasm`: ours, run by this very python
         env["PATH"] = stand_in + os.pathsep + env.get("PATH", "")
+        env["GCNSIM_PYTHON"] = sys.executable
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO_ROOT), env.get("PYTHONPATH")) if p)
     return env
 
 
