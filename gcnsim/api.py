@@ -1,0 +1,129 @@
+"""The whole pipeline in a screenful. Every command is a composition of these steps:
+
+    source --compile_kernel--> CompiledKernel --parse--> Program
+    CompiledKernel + Target ----------------> analyse  -> KernelOccupancy (static)
+    CompiledKernel + Program + Launch ------> emulate  -> outputs + DispatchTrace
+    DispatchTrace + Program + Target -------> time     -> SimResult (cycles, ms, stalls)
+    an effect's passes (PoCL inputs) -------> measure_effect -> PassMeasurement rows + the effect's total ms
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+from .compile import compile_source
+from .compile.kernel import CompiledKernel
+from .emu import emulate
+from .errors import BadInput
+from .isa import program_from_kernel
+from .isa.instruction import Program
+from .launch import Launch
+from .occupancy import KernelOccupancy, kernel_occupancy
+from .report.measurement import PassMeasurement
+from .targets import load_target
+from .timing import cache as timing_cache
+from .timing import simulate_dispatch, simulate_sequence
+from .timing.result import SequenceResult, SimResult
+
+
+def target_of(target: Any):
+    return load_target(target) if isinstance(target, str) else target
+
+
+def compile_kernel(source, target, *, kernel: str | None = None, **options) -> CompiledKernel:
+    """One kernel of `source` for `target` (the only one, or the one named)."""
+    kernels = compile_source(source, target_of(target), kernel=kernel, **options)
+    if len(kernels) != 1:
+        names = ", ".join(k.name for k in kernels)
+        raise BadInput(f"{source}: {len(kernels)} kernels ({names}); name one with --kernel")
+    return kernels[0]
+
+
+def analyse(kernel: CompiledKernel, target, group_size: int | None = None) -> KernelOccupancy:
+    return kernel_occupancy(kernel, target_of(target), group_size)
+
+
+def parse(kernel: CompiledKernel, target) -> Program:
+    return program_from_kernel(kernel, target_of(target).generation)
+
+
+_TRACES: dict[str, Any] = {}  # emulation results per (kernel code, launch) in this process
+
+
+def emulate_launch(kernel: CompiledKernel, program: Program, launch: Launch, **options):
+    """Emulate once per (kernel code, launch): ps4 and xb1 share bonaire code, so they share one emulation."""
+    key = hashlib.sha256((kernel.isa_text + timing_cache._launch_digest(launch)).encode()).hexdigest()
+    if key not in _TRACES:
+        _TRACES.clear()  # traces are large: keep only the latest
+        _TRACES[key] = emulate(kernel, launch, program, **options)
+    return _TRACES[key]
+
+
+def time_dispatch(kernel: CompiledKernel, launch: Launch, target, *, program: Program | None = None,
+                  progress: bool = False) -> SimResult:
+    """Emulate + simulate one dispatch; the result comes from the timing cache when nothing changed."""
+    target = target_of(target)
+    key = timing_cache.cache_key(kernel, launch, target)
+    cached = timing_cache.load(key)
+    if cached is not None:
+        return cached
+    program = program or parse(kernel, target)
+    trace = emulate_launch(kernel, program, launch).trace
+    result = simulate_dispatch(trace, program, target, kernel=kernel, progress=progress)
+    timing_cache.store(key, result)
+    return result
+
+
+@dataclass(frozen=True)
+class EffectMeasurement:
+    effect: str
+    variant: str
+    size: str
+    target: str
+    passes: tuple[PassMeasurement, ...]
+    total_ms: float | None           # includes the cost between dispatches (drain, cache actions, launch)
+    pass_sum_ms: float | None
+    sequence: SequenceResult | None  # the per-pass SimResults (stalls, timelines) when timed
+
+
+def measure_effect(effect: str, variant: str, size: str, target, *, timing: bool = True,
+                   progress: Callable[[str], None] | None = None) -> EffectMeasurement:
+    """Static figures of every pass, and with `timing` the simulated dispatch sequence on `target`."""
+    from effects.runner import pass_launches, source_path
+    target = target_of(target)
+    compiled = []
+    for spec, launch in pass_launches(effect, variant, size):
+        kernel = compile_kernel(source_path(spec), target, kernel=spec.kernel, defines=dict(spec.defines))
+        compiled.append((spec, launch, kernel, analyse(kernel, target, launch.group_size)))
+    sequence = _simulate_passes(compiled, target, progress) if timing else None
+    rows = []
+    for i, (spec, launch, kernel, occ) in enumerate(compiled):
+        sim = sequence.passes[i].result if sequence else None
+        o = occ.occupancy
+        rows.append(PassMeasurement(
+            effect=effect, variant=variant, pass_name=spec.name, target=target.name, vgprs=kernel.vgprs,
+            sgprs=kernel.sgprs, lds_bytes=kernel.lds_bytes, waves_per_simd=o.waves_per_simd, limiter=o.limiter,
+            group_size=o.group_size, time_ms=sim.time_ms if sim else None, cycles=sim.cycles if sim else None,
+            stalls=_stall_shares(sim) if sim else {}))
+    return EffectMeasurement(effect, variant, size, target.name, tuple(rows),
+                             sequence.total_ms if sequence else None, sequence.pass_sum_ms if sequence else None,
+                             sequence)
+
+
+def _simulate_passes(compiled: Sequence, target, progress) -> SequenceResult:
+    items, names = [], []
+    for spec, launch, kernel, _ in compiled:
+        if progress:
+            progress(f"emulate {spec.name} on {target.name}")
+        program = parse(kernel, target)
+        items.append((emulate_launch(kernel, program, launch).trace, program, kernel))
+        names.append(spec.name)
+    if progress:
+        progress(f"simulate {len(items)} passes on {target.name}")
+    return simulate_sequence(items, target, names=names)
+
+
+def _stall_shares(sim: SimResult) -> dict[str, float]:
+    total = sum(sim.stalls.values()) or 1
+    return {name: round(cycles / total, 4) for name, cycles in sim.stalls.items()}
