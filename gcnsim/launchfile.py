@@ -70,7 +70,7 @@ def parse_launch(doc: dict[str, Any], path: Path = Path("<launch>")) -> Launch:
         if g % l:
             raise top.fail("global", f"{list(global_size)} is not a multiple of local {list(local_size)} in every "
                                      f"dimension (OpenCL's convention: global counts work-items)")
-    unknown = set(doc) - {"kernel", "global", "local", "args", "description", "defines"}
+    unknown = set(doc) - {"kernel", "global", "local", "args", "description", "defines", "source"}
     if unknown:
         raise top.fail(sorted(unknown)[0], "unknown top-level field; expected kernel, global, local, [[args]]")
     raw_args = doc.get("args", [])
