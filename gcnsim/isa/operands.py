@@ -1,6 +1,7 @@
 """Operand and modifier syntax of GCN assembly (LLVM's AMDGPU spelling, which ACO's disassembly shares)."""
 from __future__ import annotations
 
+import functools
 import re
 import struct
 
@@ -122,6 +123,7 @@ def _strip_modifiers(tok: str) -> tuple[str, bool, bool, bool]:
     return tok, neg, abs_, sext
 
 
+@functools.lru_cache(maxsize=65536)
 def parse_operand(tok: str, generation: str, *, allow_label: bool, imm_field: bool = False) -> Operand:
     """One operand token. imm_field: a bare number is an instruction field (SOPK/SOPP simm16, SMRD offset)."""
     if imm_field and _INT.match(tok):

@@ -6,6 +6,7 @@ implicit registers; addresses are the running sum of the encoded sizes."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import re
 
 from gcnsim.errors import BadInput
@@ -113,14 +114,15 @@ def _waitcnt(args: str, generation: str) -> dict:
     return counts
 
 
-def _split_args(opcode: str, args: str) -> tuple[list[str], list[str]]:
+@functools.lru_cache(maxsize=65536)
+def _split_args(opcode: str, args: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """Operand tokens (comma separated) and trailing modifier tokens (space separated)."""
     pieces = ops.split_top(args, ",")
     if opcode == "exp" and pieces:
         head = ops.split_top(pieces[0], " \t")
         pieces = head + pieces[1:]
     if not pieces:
-        return [], []
+        return (), ()
     tail = ops.split_top(pieces[-1], " \t")
     operand_toks = pieces[:-1] + tail[:1]
     mods = tail[1:]
@@ -129,10 +131,10 @@ def _split_args(opcode: str, args: str) -> tuple[list[str], list[str]]:
     for tok in pieces[:-1]:
         if len(ops.split_top(tok, " \t")) != 1 and opcode != "exp":
             raise ops.OperandError(f"unexpected text in operand {tok!r}")
-    return operand_toks, mods
+    return tuple(operand_toks), tuple(mods)
 
 
-def _parse_operands(toks: list[str], info: OpInfo, st: _State) -> tuple[Operand, ...]:
+def _parse_operands(toks: tuple[str, ...], info: OpInfo, st: _State) -> tuple[Operand, ...]:
     branchy = info.unit == "branch"
     out = []
     for i, tok in enumerate(toks):
@@ -141,7 +143,7 @@ def _parse_operands(toks: list[str], info: OpInfo, st: _State) -> tuple[Operand,
     return tuple(out)
 
 
-def _parse_modifiers(toks: list[str]) -> dict:
+def _parse_modifiers(toks: tuple[str, ...]) -> dict:
     mods: dict = {}
     for tok in toks:
         kv = ops.parse_modifier(tok)
