@@ -104,13 +104,13 @@ def _check_trace(trace: DispatchTrace, program: Program) -> None:
 
 
 def simulate_sequence(passes: Sequence, target: Any, *, names: Sequence[str] | None = None,
-                      progress: bool = False) -> SequenceResult:
+                      progress: bool = False, cu_sample: int | None = None) -> SequenceResult:
     """Simulate dependent dispatches back to back. Each item is (trace, program) or (trace, program, kernel).
     Between two passes: the previous pass drains (its last wave ends), the barrier flushes/invalidates the
     caches it implies (vector L1 and scalar caches invalidated; the L2 is coherent and kept), then the next
     dispatch starts after its launch overhead. Returns per-pass results and the total including those gaps."""
     from .sequence import run_sequence
-    return run_sequence(passes, timing_spec(target), names=names, progress=progress)
+    return run_sequence(passes, timing_spec(target), names=names, progress=progress, cu_sample=cu_sample)
 
 
 def plot_timeline(result: SimResult, path) -> None:

@@ -13,8 +13,13 @@ from .spec import TimingSpec
 
 
 def run_sequence(passes: Sequence, spec: TimingSpec, *, names: Sequence[str] | None = None,
-                 progress: bool = False) -> SequenceResult:
+                 progress: bool = False, cu_sample: int | None = None) -> SequenceResult:
     from . import simulate_dispatch
+    from .sampling import sampled_spec, sampled_trace, scale_result
+    full_spec = spec
+    sampling = cu_sample is not None and 0 < cu_sample < spec.cus
+    if sampling:
+        spec = sampled_spec(spec, int(cu_sample))
     memory = MemoryState(spec)
     start = 0
     done: list[PassResult] = []
@@ -22,8 +27,13 @@ def run_sequence(passes: Sequence, spec: TimingSpec, *, names: Sequence[str] | N
         trace, program, kernel = (tuple(item) + (None,))[:3]
         if i:
             memory.invalidate_l1()
-        result = simulate_dispatch(trace, program, spec, kernel=kernel, memory=memory, start_cycle=start,
+        part = sampled_trace(trace, full_spec.cus, int(cu_sample)) if sampling else trace
+        if not part.waves:
+            part = trace
+        result = simulate_dispatch(part, program, spec, kernel=kernel, memory=memory, start_cycle=start,
                                    progress=progress)
+        if sampling:
+            result = scale_result(result, trace, part, full_spec, int(cu_sample))
         name = names[i] if names else trace.kernel
         # the drain overhead ends the pass; the next pass's dispatch overhead is inside its own cycles
         gap = spec.drain_overhead_cycles + spec.dispatch_overhead_cycles if i else spec.dispatch_overhead_cycles
@@ -31,5 +41,5 @@ def run_sequence(passes: Sequence, spec: TimingSpec, *, names: Sequence[str] | N
         start += result.cycles
     total = start
     pass_sum = sum(p.result.cycles - p.gap_cycles for p in done)
-    return SequenceResult(target=spec.target, passes=tuple(done), total_cycles=total,
+    return SequenceResult(target=full_spec.target, passes=tuple(done), total_cycles=total,
                           total_ms=spec.cycles_to_ms(total), pass_sum_ms=spec.cycles_to_ms(pass_sum))
