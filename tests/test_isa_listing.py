@@ -74,6 +74,7 @@ scale:                                  ; @scale
 EXPECTED = """\
 ; kernel scale (gfx7): 26 instructions, 124 bytes, 3 basic blocks
 ; peak live VGPRs 4 at 0x0050 (g.cl:4); peak live SGPRs 8 at 0x000c (g.cl:3)
+; SGPRs at the SGPR peak (8): 4 buffer, 4 other; descriptors in the kernel: 0 image x8, 0 sampler x4, 1 buffer x4; 3 SGPRs of user data at the start
 ; the worst spot sets the register allocation (and so the occupancy) of the whole kernel
 ;   addr  VGPR SGPR  live VGPRs                          instruction
 scale:

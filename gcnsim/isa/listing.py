@@ -6,6 +6,7 @@ import math
 
 from gcnsim.isa.instruction import Program
 from gcnsim.isa.liveness import Liveness
+from gcnsim.isa.sgprs import sgpr_breakdown
 
 BAR_CHARS = 32
 
@@ -21,6 +22,7 @@ def _header(program: Program, live: Liveness) -> list[str]:
         f"{code_bytes} bytes, {len(program.blocks)} basic blocks",
         f"; peak live VGPRs {live.peak_vgprs} at 0x{vaddr:04x}{vline}; "
         f"peak live SGPRs {live.peak_sgprs} at 0x{saddr:04x}{sline}",
+        f"; SGPRs {sgpr_breakdown(program, live).summary()}",
         "; the worst spot sets the register allocation (and so the occupancy) of the whole kernel",
         f";   addr  VGPR SGPR  {'live VGPRs':<{BAR_CHARS + 2}}  instruction",
     ]
