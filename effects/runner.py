@@ -6,7 +6,6 @@ for the emulator, the timing model and compare/gate/report (`EFFECT:PASS`).
 """
 from __future__ import annotations
 
-import functools
 import sys
 import time
 from dataclasses import dataclass
@@ -71,7 +70,8 @@ def run_effect(name: str, variant: str | None = "default", size: str = "full",
     """Run every pass on PoCL, check it, and (with `out_dir`) write the effect's PNGs there."""
     effect = get_effect(name)
     plan = effect.plan(variant, size)
-    resources, _, results = _execute(plan, check=True)
+    resources, launches, results = _execute(plan, check=True)
+    _remember((plan.effect, plan.variant, plan.size), launches)  # pass_launches after a run costs nothing
     written: tuple[Path, ...] = ()
     if out_dir is not None:
         # Rendering is a report concern; imported here only when asked for, so effects never need matplotlib.
@@ -99,11 +99,29 @@ def pass_launch(ref: str, variant: str | None = "default", size: str = "full") -
                    f"{', '.join(s.name for s, _ in pairs)}")
 
 
-@functools.lru_cache(maxsize=8)
+_LAUNCHES: dict[tuple[str, str, str], tuple] = {}
+_LAUNCHES_KEPT = 8  # (effect, variant, size) runs kept in memory; full-size fog is some 100 MB
+
+
+def _remember(key: tuple[str, str, str], launches) -> tuple:
+    _LAUNCHES.pop(key, None)
+    _LAUNCHES[key] = tuple(launches)
+    while len(_LAUNCHES) > _LAUNCHES_KEPT:
+        _LAUNCHES.pop(next(iter(_LAUNCHES)))
+    return _LAUNCHES[key]
+
+
 def _cached_launches(name: str, variant: str, size: str) -> tuple[tuple[PassSpec, Launch], ...]:
-    plan = get_effect(name).plan(variant, size)
-    _, launches, _ = _execute(plan, check=False)
-    return tuple(launches)
+    key = (name, variant, size)
+    if key not in _LAUNCHES:
+        plan = get_effect(name).plan(variant, size)
+        _, launches, _ = _execute(plan, check=False)
+        _remember(key, launches)
+    return _LAUNCHES[key]
+
+
+def clear_cache() -> None:
+    _LAUNCHES.clear()
 
 
 def _execute(plan: EffectPlan, check: bool):

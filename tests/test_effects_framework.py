@@ -57,7 +57,7 @@ def kernel_path(tmp_path_factory):
 def toy(kernel_path, monkeypatch):
     effect = _toy_effect(kernel_path)
     monkeypatch.setattr(runner, "get_effect", lambda name: effect)
-    runner._cached_launches.cache_clear()
+    runner.clear_cache()
     return effect
 
 
@@ -89,6 +89,7 @@ def test_run_chains_buffer_into_image_and_checks(toy, tmp_path):
 def test_wrong_reference_fails(kernel_path, monkeypatch):
     effect = _toy_effect(kernel_path, wrong_reference=True)
     monkeypatch.setattr(runner, "get_effect", lambda name: effect)
+    runner.clear_cache()
     result = runner.run_effect("toy", "default", "small")
     assert result.reference_check == "fail"
     assert not result.passes[0].passed and result.passes[0].max_abs_err > 1
@@ -97,6 +98,7 @@ def test_wrong_reference_fails(kernel_path, monkeypatch):
 
 def test_pass_launches_carry_real_inputs(toy):
     pairs = runner.pass_launches("toy", "default", "small")
+    assert runner.pass_launches("toy", "default", "small")[1][1] is pairs[1][1]  # cached
     assert [s.name for s, _ in pairs] == ["scale", "blur"]
     blur = pairs[1][1]
     image = blur.arg("src")
