@@ -85,14 +85,18 @@ def test_corpus_kernel(source: Path, target: str):
         assert live.peak_sgprs <= kernel.sgprs, kernel.name
 
 
-@pytest.mark.parametrize("target", ["r9-nano", "vega64"])
+@pytest.mark.parametrize("target", sorted(TARGETS))
 @pytest.mark.parametrize("source", VULKAN_SOURCES, ids=[str(s.relative_to(SHADERS_DIR)) for s in VULKAN_SOURCES])
-def test_corpus_aco_kernel(source: Path, target: str):
-    """GLSL/HLSL through RADV's ACO (GFX8/9: ACO prints its disassembly with the encoding words)."""
+def test_corpus_radv_kernel(source: Path, target: str):
+    """GLSL/HLSL through RADV: the disassembly carries the encoding words, which must match the table's sizes.
+    GFX8/9 text is ACO's own (its code size must match too); on GFX6/7 the text comes another way (the
+    CompiledKernel's isa_source says which) while RADV's statistics stay ACO's, so only the words are compared."""
     kernels = _compile(source, target)
     for kernel in kernels:
         program = program_from_kernel(kernel)
         for ins in program.instructions:
-            assert ins.modifiers["encoding_dwords"] * 4 == ins.size_bytes, ins.text
-        assert sum(ins.size_bytes for ins in program.instructions) == kernel.code_bytes
-        assert liveness(program).peak_vgprs <= kernel.vgprs     # RADV reports the allocated (granule) count
+            if "encoding_dwords" in ins.modifiers:
+                assert ins.modifiers["encoding_dwords"] * 4 == ins.size_bytes, ins.text
+        if "ACO disassembly" in kernel.isa_source:
+            assert sum(ins.size_bytes for ins in program.instructions) == kernel.code_bytes
+            assert liveness(program).peak_vgprs <= kernel.vgprs     # RADV reports the allocated (granule) count

@@ -260,3 +260,23 @@ def test_sizes_match_llvm_mc(gen):
     assert len(encodings) == len(lines)
     for line, enc in zip(lines, encodings):
         assert one(line, gen).size_bytes == enc.count(",") + 1, line
+
+
+def test_relocations_messages_and_hardware_registers():
+    lo = one("s_add_u32 s4, s4, table@rel32@lo+4")
+    assert lo.operands[2].kind == "literal" and lo.operands[2].name == "table@rel32@lo+4" and lo.size_bytes == 8
+    assert one("s_mov_b32 s48, SCRATCH_RSRC_DWORD0").operands[1].kind == "literal"
+    msg = one("s_sendmsg sendmsg(MSG_GS_DONE, GS_OP_NOP)")
+    assert msg.unit == "message" and msg.operands[0].kind == "other" and "m0" in msg.modifiers["implicit_uses"]
+    get = one("s_getreg_b32 s0, hwreg(HW_REG_MODE, 0, 4)")
+    assert get.defs == (("sgpr", 0),) and get.operands[1].name.startswith("hwreg(")
+    assert one("s_getpc_b64 s[4:5]").defs == (("sgpr", 4), ("sgpr", 5))
+    assert one("s_nop 0").operands[0].kind == "imm" and one("s_nop 0").unit == "nop"
+    assert one("s_barrier").unit == "barrier" and one("s_endpgm").unit == "endpgm"
+
+
+def test_label_on_instruction_line_and_comment_text():
+    p = parse_program("k:\n.L1: s_branch .L1 ; loop forever\n", kernel="k", generation="gfx8")
+    ins = p.instructions[0]
+    assert p.labels[".L1"] == 0 and ins.text == "s_branch .L1" and ins.branch_target == ".L1"
+    assert p.blocks[0].successors == (0,)
