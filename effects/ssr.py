@@ -10,9 +10,13 @@ flip from a different rounding of a library function.
 from __future__ import annotations
 
 import functools
+import hashlib
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+
+from gcnsim.paths import cache_dir
 
 from .base import Buffer, Effect, EffectPlan, Image, ImageSpec, Output, Panel, PassSpec, Scalar, Tolerance
 
@@ -96,15 +100,13 @@ def _intersect(origin: np.ndarray, dirs: np.ndarray):
         for box in BOXES:
             lo, hi = np.array(box.lo), np.array(box.hi)
             t0, t1 = (lo - origin) / dirs, (hi - origin) / dirs
-            tmin, tmax = np.minimum(t0, t1), np.maximum(t0, t1)
-            near, far = np.nanmax(tmin, axis=1), np.nanmin(tmax, axis=1)
-            axis = np.nanargmax(tmin, axis=1)
-            for a in range(3):
-                nrm = np.zeros(3)
-                for sign in (-1, 1):
-                    nrm[a] = sign
-                    sel = (axis == a) & (np.sign(-dirs[:, a]) == sign)
-                    consider(near, (near <= far) & sel, nrm.copy(), 2)
+            tmin = np.minimum(t0, t1)
+            near, far = np.nanmax(tmin, axis=1), np.nanmin(np.maximum(t0, t1), axis=1)
+            take = (near <= far) & (near > 1e-4) & (near < best_t)
+            axis = np.nanargmax(tmin[take], axis=1)
+            nrm = np.zeros((int(take.sum()), 3))
+            nrm[np.arange(len(axis)), axis] = -np.sign(dirs[take][np.arange(len(axis)), axis])
+            best_t[take], normal[take], material[take] = near[take], nrm, 2
     return best_t, normal, material
 
 
@@ -142,6 +144,25 @@ def _materials(p: np.ndarray, normal: np.ndarray, material: np.ndarray):
 
 
 def render_alley(width: int, height: int, fov_y_deg: float) -> dict[str, np.ndarray]:
+    """The alley at width x height, cached on disk (gcnsim.paths.cache_dir()/ssr, keyed by this module's text):
+    the numpy ray cast takes seconds at 1080p."""
+    key = hashlib.sha256(repr((width, height, fov_y_deg)).encode() + Path(__file__).read_bytes()).hexdigest()
+    path = cache_dir() / "ssr" / f"alley-{width}x{height}-{key[:16]}.npz"
+    if path.is_file():
+        with np.load(path) as data:
+            return {k: data[k] for k in data.files}
+    result = _render_alley(width, height, fov_y_deg)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp.npz")
+        np.savez(tmp, **result)
+        tmp.replace(path)
+    except OSError:    # a read-only cache only costs time
+        pass
+    return result
+
+
+def _render_alley(width: int, height: int, fov_y_deg: float) -> dict[str, np.ndarray]:
     """Ray-cast the alley: view-space depth (m), view-space normal + gloss, lit colour + reflectivity."""
     tan_y = np.tan(np.radians(fov_y_deg) / 2)
     tan_x = tan_y * width / height
@@ -159,7 +180,7 @@ def render_alley(width: int, height: int, fov_y_deg: float) -> dict[str, np.ndar
     lit = np.clip(normal @ SUN_DIR, 0, None)
     shadow_t, _, _ = _intersect(p + normal * 1e-3, np.broadcast_to(SUN_DIR, p.shape))
     visible = ~np.isfinite(shadow_t)
-    colour = albedo * (np.array([1.6, 1.45, 1.2]) * (lit * visible)[:, None] + np.array([0.22, 0.26, 0.34]))
+    colour = albedo * (np.array([2.4, 2.2, 1.8]) * (lit * visible)[:, None] + np.array([0.4, 0.45, 0.55]))
     sky_colour = np.array([0.45, 0.62, 0.9]) + 0.4 * np.clip(dirs[:, 1:2], 0, 1)
     colour[sky] = sky_colour[sky]
     view_normal = np.stack([normal @ right, normal @ up, normal @ forward], axis=-1)

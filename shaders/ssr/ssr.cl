@@ -243,9 +243,12 @@ static void mask_ray(read_only image2d_t depth, read_only image2d_t normal, read
     if (march_linear(depth, &ray, cam, cam.thickness_m * COARSE) == 0.0f)
         return;
     int tx = (x % BLOCK) / TILE, ty = (y % BLOCK) / TILE;
-    int tiles_x = (cam.width + TILE - 1) / TILE;
+    int tiles_x = (cam.width + TILE - 1) / TILE, tiles_y = (cam.height + TILE - 1) / TILE;
     for (int oy = max(ty - 1, 0); oy <= min(ty + 1, BLOCK / TILE - 1); ++oy)
         for (int ox = max(tx - 1, 0); ox <= min(tx + 1, BLOCK / TILE - 1); ++ox) {
+            // blocks at the right/bottom edge are partial: their tiles past the image do not exist
+            if (by * (BLOCK / TILE) + oy >= tiles_y || bx * (BLOCK / TILE) + ox >= tiles_x)
+                continue;
             if (mask)
                 mask[(by * (BLOCK / TILE) + oy) * tiles_x + bx * (BLOCK / TILE) + ox] = 1;
             if (lmask)
