@@ -211,3 +211,11 @@ def test_targets_command_table(run_cli):
     assert code == 0
     assert out.splitlines()[0].split()[:4] == ["name", "family", "generation", "mcpu"]
     assert any(line.startswith("xb1 ") and "68.3" in line for line in out.splitlines())
+
+
+def test_every_field_is_documented():
+    from pathlib import Path
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "targets.md").read_text()
+    fields = _flatten(as_dict(load_target("xb1")))
+    undocumented = [f for f in fields if f"| {f} |" not in doc]
+    assert not undocumented, f"add these to docs/targets.md: {undocumented}"
