@@ -18,6 +18,7 @@
 #define TOP_M 20.0f            // drops spawn just below the top of their cluster
 #define SPAWN_BAND_M 2.0f
 #define MAP_TEXEL_M 0.25f      // rain occlusion map: top-down occluder height over the 3x3 clusters
+#define MAP_TEXELS 192         // 3 x CLUSTER_M / MAP_TEXEL_M
 #define SPLASHES 6
 #define SPLASH_LIFE_S 0.2f
 #define SPLASH_SPEED 1.4f
@@ -48,7 +49,8 @@ static float2 region_origin(float2 camera_cell)
 static float occluder_height(read_only image2d_t rain_map, float2 origin, float x, float z)
 {
     int2 t = (int2)((int)floor((x - origin.x) / MAP_TEXEL_M), (int)floor((z - origin.y) / MAP_TEXEL_M));
-    return read_imagef(rain_map, t).x;    // clamp-to-edge addressing of loads is not defined: t is in range
+    // loads have no addressing mode: keep the texel inside the map even when rounding lands on its far edge
+    return read_imagef(rain_map, clamp(t, (int2)(0, 0), (int2)(MAP_TEXELS - 1, MAP_TEXELS - 1))).x;
 }
 
 // Pass "spawn": a dead drop slot is re-born with probability `rate` at a random position on top of its cluster,
