@@ -38,6 +38,8 @@ class BatchEnv:
         self.generation = run.program.generation or "gfx7"
         self.lds_bytes = max(run.lds_bytes, 4)
         groups = st.waves // waves_per_group
+        self.lds_limit = run.lds_bytes
+        self.lds_bytes = -(-self.lds_bytes // 4) * 4
         self.lds = np.zeros(groups * self.lds_bytes + 16, dtype=np.uint8)
         self.wave_group = np.arange(st.waves) // waves_per_group
         self.group_ids = group_ids

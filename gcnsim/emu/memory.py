@@ -52,7 +52,7 @@ class FlatMemory:
 
     def finalize(self) -> None:
         """Lay the allocations out in one array (done once, before the kernel runs)."""
-        self.data = np.zeros(self._end - BASE_ADDRESS + 16, dtype=np.uint8)
+        self.data = np.zeros(-(-(self._end - BASE_ADDRESS + 16) // 4) * 4, dtype=np.uint8)
         for base, raw in self._chunks:
             self.data[base - BASE_ADDRESS: base - BASE_ADDRESS + raw.size] = raw
         self._chunks = []
@@ -97,6 +97,9 @@ class FlatMemory:
 
 
 def gather_dwords(data: np.ndarray, offsets: np.ndarray, dwords: int) -> np.ndarray:
+    if offsets.size and not (offsets & 3).any() and data.size % 4 == 0:     # aligned: index whole dwords
+        words = data.view("<u4")
+        return words[(offsets >> 2)[:, None] + np.arange(dwords, dtype=np.int64)[None, :]]
     idx = offsets[:, None] + np.arange(dwords * 4, dtype=np.int64)[None, :]
     return np.ascontiguousarray(data[idx]).view("<u4").reshape(len(offsets), dwords)
 
@@ -105,6 +108,10 @@ def scatter_dwords(data: np.ndarray, offsets: np.ndarray, values: np.ndarray) ->
     """Lane order is kept: where two lanes write the same bytes, the later lane wins."""
     values = np.ascontiguousarray(values, dtype="<u4")
     dwords = values.shape[1]
+    if offsets.size and not (offsets & 3).any() and data.size % 4 == 0:
+        data.view("<u4")[((offsets >> 2)[:, None] + np.arange(dwords, dtype=np.int64)[None, :]).reshape(-1)] = \
+            values.reshape(-1)
+        return
     idx = offsets[:, None] + np.arange(dwords * 4, dtype=np.int64)[None, :]
     data[idx.reshape(-1)] = values.view(np.uint8).reshape(-1)
 

@@ -142,7 +142,7 @@ def _lds_lanes(st: WaveState, ci: Compiled, offset: int, size_bytes: int):
     use = mask & in_range
     lanes = np.flatnonzero(use)
     addr = address.reshape(-1)[lanes]
-    bad = (addr < 0) | (addr + size_bytes > env.lds_bytes)
+    bad = (addr < 0) | (addr + size_bytes > env.lds_limit)
     if bad.any():
         env.lds_fault(ci, st, int(lanes[np.argmax(bad)]), int(addr[np.argmax(bad)]), size_bytes)
     group = env.wave_group[lanes // 64]

@@ -36,6 +36,8 @@ class WaveState:
         self.all_active = True
         self._exec_lanes: np.ndarray | None = None
         self._lane_mask: np.ndarray | None = None
+        self._mask_full = False
+        self._exec_counts: np.ndarray | None = None
         self.float_flush_f32 = True      # FLOAT_MODE f32 denormals 0: flush inputs/outputs
         self.generation = "gfx7"
 
@@ -48,9 +50,8 @@ class WaveState:
     def exec_lanes(self) -> np.ndarray:
         """(W, 64) bool: EXEC bits per lane."""
         if self._exec_lanes is None:
-            lo = (self.sgpr[EXEC_LO][:, None] >> _BITS) & 1
-            hi = (self.sgpr[EXEC_HI][:, None] >> _BITS) & 1
-            self._exec_lanes = np.concatenate([lo, hi], axis=1).astype(bool)
+            self._exec_lanes = self.read_mask(EXEC_LO)
+            self._exec_counts = None
         return self._exec_lanes
 
     def lane_mask(self) -> np.ndarray:
@@ -58,10 +59,14 @@ class WaveState:
         if self._lane_mask is None:
             lanes = self.exec_lanes()
             self._lane_mask = lanes if self.all_active else lanes & self.active[:, None]
+            self._mask_full = bool(self._lane_mask.all())
         return self._lane_mask
 
     def exec_counts(self) -> np.ndarray:
-        return self.exec_lanes().sum(axis=1).astype(np.uint8)
+        lanes = self.exec_lanes()
+        if self._exec_counts is None:
+            self._exec_counts = lanes.sum(axis=1).astype(np.uint8)
+        return self._exec_counts
 
     # ---- scalar registers ---------------------------------------------------------------------------------
     def write_s(self, row: int, value) -> None:
@@ -97,13 +102,18 @@ class WaveState:
 
     def read_mask(self, row: int) -> np.ndarray:
         """(W, 64) bool lane mask from an SGPR pair."""
-        lo = (self.sgpr[row][:, None] >> _BITS) & 1
-        hi = (self.sgpr[row + 1][:, None] >> _BITS) & 1
-        return np.concatenate([lo, hi], axis=1).astype(bool)
+        words = np.ascontiguousarray(self.sgpr[row:row + 2].T).astype("<u4")      # (W, 2)
+        return np.unpackbits(words.view(np.uint8), axis=1, bitorder="little").astype(bool)
 
     # ---- vector registers ---------------------------------------------------------------------------------
     def write_v(self, reg: int, value, lanes: np.ndarray | None = None) -> None:
-        mask = self.lane_mask() if lanes is None else lanes
+        if lanes is None:
+            mask = self.lane_mask()
+            if self._mask_full:
+                self.vgpr[reg][...] = np.asarray(value).astype(np.uint32, copy=False)
+                return
+        else:
+            mask = lanes
         np.copyto(self.vgpr[reg], np.asarray(value).astype(np.uint32, copy=False), where=mask)
 
     def write_v64(self, reg: int, value, lanes: np.ndarray | None = None) -> None:

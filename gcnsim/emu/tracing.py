@@ -65,12 +65,15 @@ class Recorder:
             per_wave_counts = [np.zeros(0, np.uint8)] * self.waves
         memory: list[dict[int, MemoryAccess]] = [dict() for _ in range(self.waves)]
         for ids, positions, mask, addr, size_bytes, space in self.memory_records:
-            names = self._buffer_names(addr, mask)
-            for row, wave in enumerate(ids):
-                lanes = np.flatnonzero(mask[row]).astype(np.uint8)
+            names = self._buffer_names(addr, mask) if space != "lds" else [""] * len(ids)
+            rows, lanes = np.nonzero(mask)
+            cuts = np.cumsum(np.bincount(rows, minlength=len(ids)))[:-1]
+            lane_lists = np.split(lanes.astype(np.uint8), cuts)
+            addr_lists = np.split(addr[rows, lanes], cuts)
+            for row, wave in enumerate(ids.tolist()):
                 memory[wave][int(positions[row])] = MemoryAccess(
-                    addresses=addr[row][mask[row]], lanes=lanes, bytes_per_lane=size_bytes, space=space,
-                    buffer=names[row] if space != "lds" else "")
+                    addresses=addr_lists[row], lanes=lane_lists[row], bytes_per_lane=size_bytes, space=space,
+                    buffer=names[row])
         barrier_counts = self.barriers
         return [WaveTrace(workgroup=tuple(int(g) for g in group_ids[w]), wave_in_group=w % waves_per_group,
                           pcs=per_wave_pcs[w], exec_counts=per_wave_counts[w], memory=memory[w],
