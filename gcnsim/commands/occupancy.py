@@ -107,11 +107,19 @@ def _source_rows(args, targets) -> list[Row]:
     from ..compile import compile_with_options, options_from_args
     options = options_from_args(args)
     rows = []
-    for target in targets:
+    for target in _progress(targets, args.source):
         for kernel in compile_with_options(args.source, options, target=target):
             rows.append(Row(target=target, result=kernel_occupancy(kernel, target, args.group_size),
                             kernel=kernel, source=args.source))
     return rows
+
+
+def _progress(targets, source: str):
+    """A progress bar on stderr while compiling for several targets, only on a terminal."""
+    if len(targets) < 2 or not sys.stderr.isatty():
+        return targets
+    from tqdm import tqdm
+    return tqdm(targets, desc=f"compiling {source}", unit="target", file=sys.stderr, leave=False)
 
 
 def row_fields(row: Row) -> dict:
