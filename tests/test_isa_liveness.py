@@ -115,3 +115,38 @@ def test_peak_source_line_from_loc():
 def test_empty_program():
     live = liveness(prog(""))
     assert live.peak_vgprs == 0 and live.peak_vgpr_index == -1 and live.peak_vgpr_source_line is None
+
+
+def test_exec_skip_edge_without_a_branch():
+    # LLVM drops s_cbranch_execz around short regions; the lanes the region switches off still need v1 = 7
+    p = prog("""
+    v_mov_b32_e32 v1, 7
+    v_cmp_lt_f32_e32 vcc, 0, v0
+    s_and_saveexec_b64 s[2:3], vcc
+    v_mov_b32_e32 v1, 1
+    s_or_b64 exec, exec, s[2:3]
+    v_add_f32_e32 v0, v0, v1
+    s_endpgm
+""")
+    from gcnsim.isa.liveness import exec_skip_edges
+    assert exec_skip_edges(p) == [(2, 4)]
+    live = liveness(p)
+    assert live.vgprs_live_at(2) == (0, 1) and live.live_vgprs_after(2) == 2   # without the edge v1 is dead here
+
+
+def test_if_else_masks_pair_up():
+    p = prog("""
+    v_cmp_lt_f32_e32 vcc, 0, v0
+    s_and_saveexec_b64 s[4:5], vcc
+    s_xor_b64 s[4:5], exec, s[4:5]
+    v_sqrt_f32_e32 v6, v0
+    s_andn2_saveexec_b64 s[4:5], s[4:5]
+    v_mov_b32_e32 v6, 0
+    s_or_b64 exec, exec, s[4:5]
+    v_add_f32_e32 v0, v0, v6
+    s_endpgm
+""")
+    from gcnsim.isa.liveness import exec_skip_edges
+    assert exec_skip_edges(p) == [(1, 4), (4, 6)]
+    # the else-region's write of v6 does not end the then-value's life: the then-lanes still hold it
+    assert liveness(p).vgprs_live_at(4) == (0, 6)

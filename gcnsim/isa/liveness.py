@@ -1,14 +1,13 @@
-"""Live-register analysis: iterative backwards dataflow over the CFG, per register file.
+"""Live-register analysis: iterative backwards dataflow per instruction over the CFG, per register file.
 
 Approximation (docs/isa.md): GCN VGPRs are per lane, and a VGPR written while EXEC is partial keeps the old value in
-the inactive lanes. We treat every write as a full definition (it kills the older value), as register allocators
-for GCN do for counting; a value that really survives a partial write stays live anyway when the CFG has the
-EXEC-skip edge (s_cbranch_execz) around the write, which LLVM and ACO emit for all but very short blocks."""
+the inactive lanes. Every write counts as a full definition (it ends the older value), as in the compiler's own
+structured CFG; the lanes an s_*_saveexec switches off get an edge to where they rejoin (exec_skip_edges), so a
+value they still need stays live through the region even where the compiler dropped the s_cbranch_execz."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gcnsim.isa.cfg import predecessors
 from gcnsim.isa.instruction import Program
 
 # Registers that may hold a value when a compute wave starts (GCN3 ISA 4.5 / Vega ISA 4.6 "Initial Kernel State"):
@@ -67,82 +66,86 @@ def _mask(regs, file: str) -> int:
     return m
 
 
-def _block_dataflow(program: Program, defs: list[int], uses: list[int]) -> list[int]:
-    """Live-out mask of every block (one register file), iterated to a fixed point."""
-    blocks = program.blocks
-    preds = predecessors(blocks)
-    gen, kill = [], []
-    for blk in blocks:
-        g = k = 0
-        for i in range(blk.end - 1, blk.start - 1, -1):
-            g = (g & ~defs[i]) | uses[i]
-            k |= defs[i]
-        gen.append(g)
-        kill.append(k)
-    live_in = [0] * len(blocks)
-    live_out = [0] * len(blocks)
-    work = list(range(len(blocks) - 1, -1, -1))
-    queued = set(work)
-    while work:
-        b = work.pop()
-        queued.discard(b)
-        out = 0
-        for s in blocks[b].successors:
-            out |= live_in[s]
-        live_out[b] = out
-        new_in = gen[b] | (out & ~kill[b])
-        if new_in != live_in[b]:
-            live_in[b] = new_in
-            for p in preds[b]:
-                if p not in queued:
-                    queued.add(p)
-                    work.append(p)
-    return live_out
+def exec_skip_edges(program: Program) -> list[tuple[int, int]]:
+    """(i, j): lanes switched off by the s_*_saveexec at i rejoin at j (the s_or_b64 exec / else switch that reads
+    the saved mask). The compiler's own view has this edge (its structured CFG skips the region); the text loses
+    it where the s_cbranch_execz was dropped for a short region, and values live for the idle lanes would look
+    dead inside the region without it."""
+    edges = []
+    ins = program.instructions
+    for i, x in enumerate(ins):
+        if "saveexec" not in x.opcode or not x.defs:
+            continue
+        saved = set(x.defs)
+        for j in range(i + 1, len(ins)):
+            y = ins[j]
+            if saved & set(y.defs) and not saved <= set(y.uses):
+                break                              # the saved mask is overwritten: no matching rejoin
+            if "exec" in y.modifiers.get("special_defs", ()) and saved <= set(y.uses):
+                edges.append((i, j))
+                break
+    return edges
 
 
-def _maybe_defined(program: Program, defs: list[int], inputs: int) -> list[int]:
-    """Forward dataflow: registers written on at least one path from the entry (or kernel inputs), per block entry.
-    A register read on some path but never written before (LLVM's `implicit-def`, an undefined loop value) is live
-    in the backwards sense all the way up to the entry; it only holds a value where it may have been written."""
-    blocks = program.blocks
-    preds = predecessors(blocks)
-    out = [0] * len(blocks)
-    block_defs = [0] * len(blocks)
-    for blk in blocks:
-        for i in range(blk.start, blk.end):
-            block_defs[blk.index] |= defs[i]
-    avail_in = [0] * len(blocks)
+def _successors(program: Program) -> list[list[int]]:
+    """Per instruction: the instructions that may run next (fall-through, branch targets, EXEC skip edges)."""
+    n = len(program.instructions)
+    succ: list[list[int]] = [[i + 1] if i + 1 < n else [] for i in range(n)]
+    for blk in program.blocks:
+        succ[blk.end - 1] = [program.blocks[s].start for s in blk.successors]
+    for i, j in exec_skip_edges(program):
+        if j not in succ[i]:
+            succ[i].append(j)
+    return succ
+
+
+def _backward(succ: list[list[int]], defs: list[int], uses: list[int]) -> tuple[list[int], list[int]]:
+    """Live-in/live-out per instruction (one register file): round-robin in reverse order to a fixed point."""
+    n = len(defs)
+    live_in, live_out = [0] * n, [0] * n
     changed = True
     while changed:
         changed = False
-        for blk in blocks:
-            a = inputs if blk.index == 0 else 0
-            for p in preds[blk.index]:
-                a |= out[p]
-            new_out = a | block_defs[blk.index]
-            if new_out != out[blk.index] or a != avail_in[blk.index]:
-                out[blk.index], avail_in[blk.index], changed = new_out, a, True
-    return avail_in
+        for i in range(n - 1, -1, -1):
+            out = 0
+            for s in succ[i]:
+                out |= live_in[s]
+            new_in = uses[i] | (out & ~defs[i])
+            live_out[i] = out
+            if new_in != live_in[i]:
+                live_in[i], changed = new_in, True
+    return live_in, live_out
 
 
-def _per_instruction(program: Program, file: str, inputs: int) -> tuple[list[int], list[int], list[int]]:
+def _maybe_defined(succ: list[list[int]], defs: list[int], inputs: int) -> list[int]:
+    """Forward: registers written on at least one path from the entry (or kernel inputs) before each instruction.
+    A register read on some path but never written before (LLVM's `implicit-def`, an undefined loop value) is live
+    in the backwards sense all the way up to the entry; it only holds a value where it may have been written."""
+    n = len(defs)
+    avail = [0] * n
+    if n:
+        avail[0] = inputs
+    changed = True
+    while changed:
+        changed = False
+        for i in range(n):
+            out = avail[i] | defs[i]
+            for s in succ[i]:
+                if out & ~avail[s]:
+                    avail[s] |= out
+                    changed = True
+    return avail
+
+
+def _per_instruction(program: Program, file: str, inputs: int, succ) -> tuple[list[int], list[int], list[int]]:
     n = len(program.instructions)
     defs = [_mask(ins.defs, file) for ins in program.instructions]
     uses = [_mask(ins.uses, file) for ins in program.instructions]
-    block_out = _block_dataflow(program, defs, uses)
-    avail_in = _maybe_defined(program, defs, inputs)
-    live_in, live_out = [0] * n, [0] * n
-    for blk in program.blocks:
-        live = block_out[blk.index]
-        for i in range(blk.end - 1, blk.start - 1, -1):
-            live_out[i] = live
-            live = (live & ~defs[i]) | uses[i]
-            live_in[i] = live
-        avail = avail_in[blk.index]
-        for i in range(blk.start, blk.end):
-            live_in[i] &= avail
-            avail |= defs[i]
-            live_out[i] &= avail
+    live_in, live_out = _backward(succ, defs, uses)
+    avail = _maybe_defined(succ, defs, inputs)
+    for i in range(n):
+        live_in[i] &= avail[i]
+        live_out[i] &= avail[i] | defs[i]
     pressure = [max(bin(live_in[i]).count("1"), bin(live_out[i] | defs[i]).count("1")) for i in range(n)]
     return live_in, live_out, pressure
 
@@ -163,8 +166,9 @@ def _peak(program: Program, pressure: list[int]) -> tuple[int, int, str | None]:
 def liveness(program: Program, *, input_vgprs: int = INPUT_VGPRS, input_sgprs: int = INPUT_SGPRS) -> Liveness:
     """Live registers at every instruction. input_vgprs/input_sgprs: how many of v0.. / s0.. hold values at the
     kernel's start (the work-item ids; user and system SGPRs)."""
-    v_in, v_out, v_p = _per_instruction(program, "vgpr", (1 << input_vgprs) - 1)
-    s_in, s_out, s_p = _per_instruction(program, "sgpr", (1 << input_sgprs) - 1)
+    succ = _successors(program)
+    v_in, v_out, v_p = _per_instruction(program, "vgpr", (1 << input_vgprs) - 1, succ)
+    s_in, s_out, s_p = _per_instruction(program, "sgpr", (1 << input_sgprs) - 1, succ)
     vpeak, vidx, vline = _peak(program, v_p)
     speak, sidx, sline = _peak(program, s_p)
     return Liveness(kernel=program.kernel, vgpr_in=tuple(v_in), vgpr_out=tuple(v_out), sgpr_in=tuple(s_in),
