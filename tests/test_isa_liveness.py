@@ -1,6 +1,9 @@
 """Live-register analysis over the CFG: straight-line code, branches, loops, dead writes, the peak's source line."""
 from __future__ import annotations
 
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from gcnsim.isa import liveness, parse_program
 
 
@@ -150,3 +153,31 @@ def test_if_else_masks_pair_up():
     assert exec_skip_edges(p) == [(1, 4), (4, 6)]
     # the else-region's write of v6 does not end the then-value's life: the then-lanes still hold it
     assert liveness(p).vgprs_live_at(4) == (0, 6)
+
+
+_OPS = st.tuples(st.sampled_from(["mov", "add", "mac"]), st.integers(0, 7), st.integers(0, 7), st.integers(0, 7))
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(_OPS, max_size=25))
+def test_straight_line_matches_brute_force(ops):
+    """Against the definition: r is live before i if some later instruction reads r with no write in between,
+    and r may hold a value there (a kernel input v0..v2 or written earlier)."""
+    text = {"mov": "v_mov_b32_e32 v{d}, 0", "add": "v_add_f32_e32 v{d}, v{a}, v{b}",
+            "mac": "v_mac_f32_e32 v{d}, v{a}, v{b}"}
+    lines = [text[kind].format(d=d, a=a, b=b) for kind, d, a, b in ops]
+    p = prog("".join(f"    {ln}\n" for ln in lines) + "    s_endpgm\n")
+    live = liveness(p)
+    reads = [{a, b} | ({d} if kind == "mac" else set()) if kind != "mov" else set() for kind, d, a, b in ops]
+    writes = [{d} for _, d, _, _ in ops]
+    for i in range(len(ops)):
+        expected = set()
+        for r in range(8):
+            for j in range(i, len(ops)):
+                if r in reads[j]:
+                    expected.add(r)
+                    break
+                if r in writes[j]:
+                    break
+        available = {0, 1, 2}.union(*writes[:i])
+        assert set(live.vgprs_live_at(i)) == expected & available
