@@ -106,8 +106,10 @@ def test_grid_errors(tmp_path):
 
 
 def test_shipped_launch_files_parse():
+    import tomllib
     files = sorted((SHADERS_DIR / "launches").glob("*.toml"))
-    assert len(files) >= 5
+    assert len(files) >= 30
     for file in files:
         launch = load_launch(file)
-        assert (SHADERS_DIR / "launches" / f"{file.stem}.cl").is_file() and launch.args
+        source = tomllib.loads(file.read_text()).get("source", f"launches/{file.stem}.cl")
+        assert (SHADERS_DIR / source).is_file() and launch.args and launch.kernel
