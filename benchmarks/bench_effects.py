@@ -11,8 +11,9 @@ from effects.registry import list_effects
 from effects.runner import run_effect
 
 # (effect, variant A, variant B, resource that must agree)
-EQUAL_OUTPUTS = (("fog", "fused", "split", "fogged"), ("pom", "unroll4", "loop", "texcoords"),
-                 ("pom", "unroll4", "unroll-full", "texcoords"))
+EQUAL_OUTPUTS = (("fog", "default", "split", "fogged"), ("fog", "default", "big-lds", "froxels"),
+                 ("fog", "default", "float3", "fogged"), ("pom", "default", "loop", "texcoords"),
+                 ("pom", "default", "unroll-full", "texcoords"))
 
 
 def main() -> dict:
@@ -32,7 +33,9 @@ def main() -> dict:
         for effect, a, b, resource in EQUAL_OUTPUTS:
             first = results.get((effect, a)) or run_effect(effect, a, "full")
             second = run_effect(effect, b, "full")
-            diff = float(np.abs(first.resources[resource].astype(np.float64) - second.resources[resource]).max())
+            a_out, b_out = first.resources[resource], second.resources[resource]
+            channels = min(a_out.shape[-1], b_out.shape[-1])  # float3 vs float4: compare rgb
+            diff = float(np.abs(a_out[..., :channels].astype(np.float64) - b_out[..., :channels]).max())
             figures[f"{effect}_{a}_vs_{b}_max_abs_diff"] = diff
             if diff > 1e-3 or second.reference_check != "pass":
                 failures.append(f"{effect} {a} vs {b}")

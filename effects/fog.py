@@ -35,7 +35,7 @@ SIZES = {
 }
 
 VARIANTS = {
-    "default": "the talk's choices: fused, slices64, esm, float4",
+    "default": "the talk's choices: fused, slices64, esm, float4, small-group",
     "fused": "density and lighting in one pass (the talk's choice: less bandwidth)",
     "split": "density and lighting as two passes (decoupled; a density volume goes through memory)",
     "slices64": "64 depth slices (160x90x64; small: 16)",
@@ -44,13 +44,17 @@ VARIANTS = {
     "pcf16": "sun shadow from 16-tap PCF on the raw cascades (no ESM passes)",
     "float4": "apply pass reads and writes float4 colour (fourth channel: transmittance, stored)",
     "float3": "apply pass reads and writes float3 colour (vload3/vstore3)",
+    "small-group": "froxel passes in groups of 64 (one wave), every cell loops over all point lights",
+    "big-lds": "froxel passes in groups of 256 that cull the point lights into an 8 KiB LDS list (same output)",
 }
-EXCLUSIVE = (("fused", "split"), ("slices64", "slices128"), ("esm", "pcf16"), ("float4", "float3"))
+EXCLUSIVE = (("fused", "split"), ("slices64", "slices128"), ("esm", "pcf16"), ("float4", "float3"),
+             ("small-group", "big-lds"))
 PASSES = ("esm_downsample", "esm_blur_x", "esm_blur_y", "density_lighting", "density", "lighting", "accumulate",
           "apply")
 
 # Groups: one wave64 per group for the volume passes (160 = 5 x 32, 90 = 45 x 2), 16x16 for 2-D image passes.
 VOLUME_GROUP = (32, 2, 1)
+BIG_VOLUME_GROUP = (32, 2, 4)  # 4 waves sharing one LDS light list
 COLUMN_GROUP = (32, 2)
 IMAGE_GROUP = (16, 16)
 
@@ -131,7 +135,10 @@ def _build(choices: frozenset[str], size: str) -> EffectPlan:
     shadow_args = ((Image("shadow", "shadow_atlas"),) if "pcf16" in choices else
                    (Image("shadow", "esm"), Sampler("shadow_sampler")))
     defines = {"SHADOW_PCF16": None} if "pcf16" in choices else {}
-    passes += _froxel_passes(spec, params, slices, shadow_args, defines, split="split" in choices,
+    if "big-lds" in choices:
+        defines["LIGHTS_LDS"] = None
+    group = BIG_VOLUME_GROUP if "big-lds" in choices else VOLUME_GROUP
+    passes += _froxel_passes(spec, params, slices, shadow_args, defines, group, split="split" in choices,
                              pcf="pcf16" in choices)
     passes += _column_passes(spec, params, slices, float3="float3" in choices)
     resources = {k: v for k, v in scene.items() if k != ("scene" if "float3" in choices else "scene_rgb")}
@@ -160,7 +167,7 @@ def _esm_passes(spec: FogSize, params) -> list[PassSpec]:
     ]
 
 
-def _froxel_passes(spec: FogSize, params, slices: int, shadow_args, defines, split: bool, pcf: bool):
+def _froxel_passes(spec: FogSize, params, slices: int, shadow_args, defines, group, split: bool, pcf: bool):
     width, height = spec.volume
     grid = (width, height, slices)
     fog_args = (Buffer("perm", "perm"), Scalar("fog", params.fog), Scalar("wind", params.wind))
@@ -176,7 +183,7 @@ def _froxel_passes(spec: FogSize, params, slices: int, shadow_args, defines, spl
         return froxel_lighting(r, params, grid, density, pcf)
 
     if not split:
-        return [PassSpec("density_lighting", "fog/froxels.cl", "fog_density_lighting", grid, VOLUME_GROUP,
+        return [PassSpec("density_lighting", "fog/froxels.cl", "fog_density_lighting", grid, group,
                          (Buffer("froxels", "froxels"),) + fog_args + lighting, (Output("froxels", froxel_shape),),
                          lambda r: {"froxels": lit(r, froxel_density(r, params, grid))}, tol, defines,
                          "Perlin density, height falloff, sun (shadowed), ambient, point lights, phase gradient")]
@@ -185,7 +192,7 @@ def _froxel_passes(spec: FogSize, params, slices: int, shadow_args, defines, spl
                  (Buffer("density", "density"),) + fog_args + camera, (Output("density", (slices, height, width)),),
                  lambda r: {"density": froxel_density(r, params, grid)}, Tolerance(1e-6, 1e-4), defines,
                  "Perlin density with height falloff"),
-        PassSpec("lighting", "fog/froxels.cl", "fog_lighting", grid, VOLUME_GROUP,
+        PassSpec("lighting", "fog/froxels.cl", "fog_lighting", grid, group,
                  (Buffer("froxels", "froxels"), Buffer("density", "density")) + lighting,
                  (Output("froxels", froxel_shape),), lambda r: {"froxels": lit(r, r["density"])}, tol, defines,
                  "sun (shadowed), ambient, point lights, phase gradient, times the density volume"),

@@ -40,15 +40,23 @@ def test_images_written(runs):
 
 
 def test_split_equals_fused(runs):
-    fused, split = runs("fused"), runs("split")
+    fused, split = runs("default"), runs("split")  # default = fused
     assert [p.name for p in split.passes][3:5] == ["density", "lighting"]
     assert split.reference_check == "pass"
     np.testing.assert_allclose(split.resources["froxels"], fused.resources["froxels"], rtol=1e-5, atol=1e-7)
     np.testing.assert_allclose(split.resources["fogged"], fused.resources["fogged"], rtol=1e-5, atol=1e-6)
 
 
+def test_big_lds_equals_small_group(runs):
+    small, big = runs("default"), runs("big-lds")  # default = small-group
+    assert big.reference_check == "pass"
+    froxel_pass = [p for p in big.passes if p.name == "density_lighting"][0]
+    assert froxel_pass.launch["local"] == [32, 2, 4]
+    np.testing.assert_allclose(big.resources["froxels"], small.resources["froxels"], rtol=1e-6, atol=1e-9)
+
+
 def test_float3_equals_float4(runs):
-    f4, f3 = runs("float4"), runs("float3")
+    f4, f3 = runs("default"), runs("float3")  # default = float4
     assert f3.reference_check == "pass"
     assert f3.resources["fogged"].shape[-1] == 3 and f4.resources["fogged"].shape[-1] == 4
     np.testing.assert_allclose(f3.resources["fogged"], f4.resources["fogged"][..., :3], rtol=1e-6, atol=1e-6)
@@ -89,3 +97,12 @@ def test_references_detect_wrong_inputs(runs):
     np.testing.assert_allclose(r["volume"], expected, rtol=1e-4, atol=1e-4)
     shifted = dict(r, froxels=r["froxels"] * 1.01)
     assert np.abs(spec.reference(shifted)["volume"] - r["volume"]).max() > 1e-3
+
+
+def test_default_is_the_named_defaults():
+    def shape(plan):
+        return [(p.name, p.kernel, p.global_size, p.local_size, dict(p.defines)) for p in plan.passes]
+    default = fog.EFFECT.plan("default", "small")
+    named = fog.EFFECT.plan("fused+slices64+esm+float4+small-group", "small")
+    assert shape(default) == shape(named)
+    assert fog.EFFECT.plan("slices128", "full").passes[3].global_size == (160, 90, 128)

@@ -69,17 +69,36 @@ static inline float sun_shadow(__read_only image2d_t esm, sampler_t smp, int k, 
 }
 #endif
 
-/* Point lights: lights[2i] = (position, radius), lights[2i + 1] = (colour, intensity); smooth windowed falloff. */
-static inline float3 point_lights(float3 world, __constant float4 *lights, int num_lights) {
-    float3 sum = (float3)(0.0f);
-    for (int i = 0; i < num_lights; ++i) {
-        float4 pr = lights[2 * i], ci = lights[2 * i + 1];
-        float3 d = world - pr.xyz;
-        float d2 = dot(d, d);
-        float window = clamp(1.0f - d2 / (pr.w * pr.w), 0.0f, 1.0f);
-        sum += ci.xyz * (ci.w * window * window / (1.0f + d2));
-    }
+/* Point lights: lights[2i] = (position, radius), lights[2i + 1] = (colour, intensity); smooth windowed falloff,
+ * exactly 0 beyond the radius (so culling lights by distance changes nothing). One body for both address spaces. */
+#define POINT_LIGHTS_BODY \
+    float3 sum = (float3)(0.0f); \
+    for (int i = 0; i < num_lights; ++i) { \
+        float4 pr = lights[2 * i], ci = lights[2 * i + 1]; \
+        float3 d = world - pr.xyz; \
+        float d2 = dot(d, d); \
+        float window = clamp(1.0f - d2 / (pr.w * pr.w), 0.0f, 1.0f); \
+        sum += ci.xyz * (ci.w * window * window / (1.0f + d2)); \
+    } \
     return sum;
+
+static inline float3 point_lights(float3 world, __constant float4 *lights, int num_lights) { POINT_LIGHTS_BODY }
+static inline float3 point_lights_local(float3 world, __local float4 *lights, int num_lights) { POINT_LIGHTS_BODY }
+
+/* Copy the lights whose sphere touches the box [lo, hi] to `out`, in order; returns how many (at most max_out). */
+static inline int cull_lights(__local float4 *out, int max_out, __constant float4 *lights, int num_lights,
+                              float3 lo, float3 hi) {
+    int count = 0;
+    for (int i = 0; i < num_lights && count < max_out; ++i) {
+        float4 pr = lights[2 * i];
+        float3 d = fmax(fmax(lo - pr.xyz, pr.xyz - hi), 0.0f);
+        if (dot(d, d) < pr.w * pr.w) {
+            out[2 * count] = pr;
+            out[2 * count + 1] = lights[2 * i + 1];
+            ++count;
+        }
+    }
+    return count;
 }
 
 /* The talk's art-driven phase: a colour towards the sun and one away from it, isotropic otherwise. */

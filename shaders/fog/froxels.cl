@@ -3,7 +3,9 @@
  * fog_density_lighting is the talk's fused pass (less bandwidth); fog_density + fog_lighting are the split
  * variant (decoupled: density could come from art or particles). Define SHADOW_PCF16 for 16-tap PCF on the raw
  * cascades instead of the blurred ESM. Lighting: ESM-shadowed sun with the two-colour phase gradient, a constant
- * ambient term and a list of point lights. */
+ * ambient term and a list of point lights. Define LIGHTS_LDS for the big-LDS variant: one work-item of each
+ * (big) group culls the light list against the box around the group's cells into an LDS list of up to
+ * MAX_TILE_LIGHTS lights (8 KiB), and every cell loops over that list only (same result: culled lights add 0). */
 #include "fog/fog_common.h"
 
 #ifdef SHADOW_PCF16
@@ -28,16 +30,44 @@
     float view_depth = slice_depth((z + 0.5f) / slices, cam_pos.w, cam_fwd.w); \
     float3 world = cam_pos.xyz + ray * view_depth;
 
+#ifdef LIGHTS_LDS
+#define MAX_TILE_LIGHTS 256
+/* At kernel scope: the group's light list. The box spans the group's corner cell centres (cell positions are
+ * multilinear in (ndc x, ndc y, view depth), so these 8 bound every cell of the group). */
+#define TILE_LIGHTS \
+    __local float4 tile_lights[2 * MAX_TILE_LIGHTS]; \
+    __local int tile_count; \
+    if (get_local_id(0) == 0 && get_local_id(1) == 0 && get_local_id(2) == 0) { \
+        float3 lo = (float3)(INFINITY), hi = (float3)(-INFINITY); \
+        for (int c = 0; c < 8; ++c) { \
+            int cx = x + ((c & 1) ? (int)get_local_size(0) - 1 : 0); \
+            int cy = y + ((c & 2) ? (int)get_local_size(1) - 1 : 0); \
+            int cz = z + ((c & 4) ? (int)get_local_size(2) - 1 : 0); \
+            float3 corner = cam_pos.xyz + froxel_ray(cx, cy, width, height, cam_fwd, cam_right, cam_up) \
+                            * slice_depth((cz + 0.5f) / slices, cam_pos.w, cam_fwd.w); \
+            lo = fmin(lo, corner); \
+            hi = fmax(hi, corner); \
+        } \
+        tile_count = cull_lights(tile_lights, MAX_TILE_LIGHTS, lights, num_lights, lo, hi); \
+    } \
+    barrier(CLK_LOCAL_MEM_FENCE);
+#define POINT_LIGHTS(world) point_lights_local(world, tile_lights, tile_count)
+#else
+#define TILE_LIGHTS
+#define POINT_LIGHTS(world) point_lights(world, lights, num_lights)
+#endif
+
 #define IN_SCATTER(density) \
     int k = cascade_of(view_depth, cascades); \
     float3 ls = light_space(world, k, cascades, light_right, light_up, light_fwd); \
     float3 light = sun_colour.xyz * (SUN_SHADOW(k, ls) * phase_gradient(ray, light_fwd, phase_towards, phase_away)) \
-                   + ambient.xyz + point_lights(world, lights, num_lights); \
+                   + ambient.xyz + POINT_LIGHTS(world); \
     froxels[cell] = (float4)(light * (density), (density));
 
 __kernel void fog_density_lighting(__global float4 *froxels, __global const int *perm, float4 fog, float4 wind,
                                    LIGHTING_ARGS) {
     FROXEL_CELL
+    TILE_LIGHTS
     float density = density_at(world, fog, wind, perm);
     IN_SCATTER(density)
 }
@@ -50,6 +80,7 @@ __kernel void fog_density(__global float *density, __global const int *perm, flo
 
 __kernel void fog_lighting(__global float4 *froxels, __global const float *density, LIGHTING_ARGS) {
     FROXEL_CELL
+    TILE_LIGHTS
     float cell_density = density[cell];
     IN_SCATTER(cell_density)
 }
