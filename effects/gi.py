@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -318,7 +319,7 @@ def gbuffer(size: str) -> dict[str, np.ndarray]:
     """The G-buffer of `size`, cached on disk (the ray cast takes seconds at 1080p)."""
     cfg = SIZES[size]
     key = hashlib.sha256(repr((cfg["sectors"], cfg["screen"], TIME_OF_DAY_H, _camera(cfg["sectors"])[2],
-                               open(__file__).read())).encode()).hexdigest()[:16]
+                               Path(__file__).read_text())).encode()).hexdigest()[:16]
     path = cache_dir() / "gi" / f"gbuffer-{size}-{key}.npz"
     if path.is_file():
         with np.load(path) as data:
