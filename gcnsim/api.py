@@ -90,11 +90,12 @@ class EffectMeasurement:
 def measure_effect(effect: str, variant: str, size: str, target, *, timing: bool = True,
                    progress: Callable[[str], None] | None = None) -> EffectMeasurement:
     """Static figures of every pass, and with `timing` the simulated dispatch sequence on `target`."""
-    from effects.runner import pass_launches, source_path
+    from effects.runner import INCLUDE_DIRS, pass_launches, source_path
     target = target_of(target)
     compiled = []
     for spec, launch in pass_launches(effect, variant, size):
-        kernel = compile_kernel(source_path(spec), target, kernel=spec.kernel, defines=dict(spec.defines))
+        kernel = compile_kernel(source_path(spec), target, kernel=spec.kernel, defines=dict(spec.defines),
+                                include_dirs=[str(d) for d in INCLUDE_DIRS])
         compiled.append((spec, launch, kernel, analyse(kernel, target, launch.group_size)))
     sequence = _simulate_passes(compiled, target, progress) if timing else None
     rows = []
@@ -127,3 +128,33 @@ def _simulate_passes(compiled: Sequence, target, progress) -> SequenceResult:
 def _stall_shares(sim: SimResult) -> dict[str, float]:
     total = sum(sim.stalls.values()) or 1
     return {name: round(cycles / total, 4) for name, cycles in sim.stalls.items()}
+
+
+def _measure_job(job: tuple[str, str, str, str, bool]) -> EffectMeasurement:
+    effect, variant, size, target, timing = job
+    return measure_effect(effect, variant, size, target, timing=timing)
+
+
+def measure_many(jobs: Sequence[tuple[str, str, str, str]], *, timing: bool = True, processes: int | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> list[EffectMeasurement]:
+    """measure_effect for every (effect, variant, size, target), in parallel processes, results in job order.
+    Workers are spawned (not forked) so each gets its own PoCL context."""
+    import multiprocessing
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+    work = [(e, v, s, t, timing) for e, v, s, t in jobs]
+    processes = max(1, min(processes or os.cpu_count() or 1, len(work)))
+    if processes == 1:
+        results = []
+        for i, job in enumerate(work, start=1):
+            results.append(_measure_job(job))
+            if progress:
+                progress(i, len(work))
+        return results
+    with ProcessPoolExecutor(max_workers=processes, mp_context=multiprocessing.get_context("spawn")) as pool:
+        results = []
+        for i, result in enumerate(pool.map(_measure_job, work), start=1):
+            results.append(result)
+            if progress:
+                progress(i, len(work))
+        return results

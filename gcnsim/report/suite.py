@@ -62,7 +62,8 @@ def analyse_source(source: str, target_name: str) -> list[StaticRow] | StaticFai
     try:
         target = load_target(target_name)
         rows = []
-        for kernel in compile_source(source, target):
+        # shaders/ is the include root of the repository's kernels (#include "fog/fog_common.h")
+        for kernel in compile_source(source, target, include_dirs=[str(SHADERS_DIR)]):
             result = kernel_occupancy(kernel, target)
             occ = result.occupancy
             rows.append(StaticRow(

@@ -1,0 +1,50 @@
+"""gcnsim compare EFFECT --variants A,B[,..] [--targets T,..] [--size S] [--json] [--plot FILE.png]"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import BadInput
+from .progress import counter
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("effect", help="effect name (see gcnsim effects)")
+    parser.add_argument("--variants", required=True, help="comma-separated variants, e.g. fused,split")
+    parser.add_argument("--targets", default="ps4,xb1", help="comma-separated targets (default: ps4,xb1)")
+    parser.add_argument("--size", default="full", help="scene size preset: small or full (default: full)")
+    parser.add_argument("--json", action="store_true", help="print a JSON list of rows")
+    parser.add_argument("--plot", help="write grouped bars of ms per pass and variant to this PNG")
+    parser.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
+
+
+def _split(text: str, what: str) -> list[str]:
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise BadInput(f"--{what} is empty")
+    return list(dict.fromkeys(items))
+
+
+def run(args) -> int:
+    from effects.registry import get_effect
+    from ..api import measure_many
+    from ..jsonout import dumps, envelope
+    from ..report import compare
+    from ..targets import load_target, target_config
+    effect = get_effect(args.effect)
+    effect.check_size(args.size)
+    variants = [effect.parse_variant(v)[0] for v in _split(args.variants, "variants")]
+    targets = [load_target(t) for t in _split(args.targets, "targets")]
+    if args.plot and not Path(args.plot).parent.exists():
+        raise BadInput(f"--plot {args.plot}: folder {Path(args.plot).parent} does not exist")
+    jobs = [(effect.name, v, args.size, t.name) for t in targets for v in variants]
+    results = measure_many(jobs, processes=args.jobs, progress=counter(f"compare {effect.name}"))
+    if args.plot:
+        compare.plot(results, Path(args.plot))
+    if args.json:
+        configs = {t.name: target_config(t) for t in targets}
+        print(dumps([envelope(row, target_config=configs[row["target"]]) for row in compare.rows(results)]))
+    else:
+        print(compare.render_text(results), end="")
+        if args.plot:
+            print(f"wrote {args.plot}")
+    return 0
