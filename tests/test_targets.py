@@ -219,3 +219,11 @@ def test_every_field_is_documented():
     fields = _flatten(as_dict(load_target("xb1")))
     undocumented = [f for f in fields if f"| {f} |" not in doc]
     assert not undocumented, f"add these to docs/targets.md: {undocumented}"
+
+
+def test_override_keys_are_figures_only():
+    keys = override_keys(load_target("ps4"))
+    assert "esram.gbps" not in keys and "esram.gbps" in override_keys(load_target("xb1"))
+    assert "mcpu" not in keys and "family" not in keys and "l2.latency_cycles" in keys
+    with pytest.raises(BadInput, match="unknown target key 'mcpu'"):
+        with_overrides(load_target("ps4"), {"mcpu": "tahiti"})

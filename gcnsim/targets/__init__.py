@@ -16,7 +16,8 @@ from typing import Any, Mapping
 from ..errors import BadInput
 from .spec import META_FIELDS, PLAIN_STRING_FIELDS, Target, as_dict, section_types
 
-__all__ = ["Target", "load_target", "list_targets", "with_overrides", "target_config", "TARGETS_DIR"]
+__all__ = ["Target", "load_target", "load_target_file", "list_targets", "parse_targets", "with_overrides",
+           "override_keys", "parse_set_options", "target_config", "TARGETS_DIR"]
 
 TARGETS_DIR = Path(__file__).resolve().parent
 FAMILIES = ("gcn", "terascale", "xenos")
@@ -25,6 +26,8 @@ LEAF_KEYS = {"value", "source", "guess", "note"}
 # Sections every target needs; GCN targets need all sections except the optional second memory pool.
 ALWAYS_REQUIRED_SECTIONS = ("cu", "alu", "memory", "dispatch")
 OPTIONAL_FOR_GCN = ("esram",)
+# What a target *is* (its ISA and name), not a figure a what-if may change.
+IDENTITY_FIELDS = ("description", "family", "generation", "mcpu", "radv_family")
 # Figures that divide something: zero would be meaningless.
 POSITIVE = {"cus", "clock_mhz", "shader_engines", "cu.simds", "cu.lanes_per_simd", "cu.wave_size",
             "cu.wave_slots_per_simd", "cu.max_waves", "cu.max_workgroups", "cu.max_single_wave_workgroups",
@@ -239,8 +242,8 @@ def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 # ------------------------------------------------------------------------------------------- what-ifs
 def override_keys(target: Target) -> list[str]:
-    """Every dotted key `--set` accepts for this target."""
-    return sorted(_flatten(as_dict(target)))
+    """Every dotted key `--set` accepts for this target (absent sections and unset names excluded)."""
+    return sorted(k for k, v in _flatten(as_dict(target)).items() if v is not None and k not in IDENTITY_FIELDS)
 
 
 def with_overrides(target: Target, overrides: Mapping[str, Any]) -> Target:
@@ -256,7 +259,7 @@ def with_overrides(target: Target, overrides: Mapping[str, Any]) -> Target:
     sources = dict(target.sources)
     guessed = set(target.guessed)
     for key, value in overrides.items():
-        if key not in valid or key in ("family", "name"):
+        if key not in valid:
             raise BadInput(f"--set: unknown target key '{key}' for {target.name}; valid keys: {', '.join(valid)}")
         where = f"--set {key}"
         if "." in key:
