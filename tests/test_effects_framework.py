@@ -118,3 +118,39 @@ def test_registry_discovers_modules():
         get_effect("nosuch")
     assert split_pass_ref("fog:apply") == ("fog", "apply") and split_pass_ref("fog") == ("fog", None)
     assert all(isinstance(e, Effect) for e in list_effects())
+
+
+SAMPLING = r"""
+__kernel void sample2(__read_only image2d_t img, sampler_t s, __global const float2 *uv, __global float4 *out) {
+    int i = get_global_id(0);
+    out[i] = read_imagef(img, s, uv[i]);
+}
+__kernel void sample3(__read_only image3d_t img, sampler_t s, __global const float4 *uvw, __global float4 *out) {
+    int i = get_global_id(0);
+    out[i] = read_imagef(img, s, uvw[i]);
+}
+"""
+
+
+def test_numpy_sampling_matches_pocl(tmp_path):
+    """effects.scene's linear sampling (used by references) is what PoCL's read_imagef does, edges included."""
+    from effects.scene import sample_linear_2d, sample_linear_3d
+    from gcnsim import pocl
+    from gcnsim.launch import BufferArg, ImageArg, Launch, SamplerArg
+    path = tmp_path / "s.cl"
+    path.write_text(SAMPLING)
+    rng = np.random.default_rng(4)
+    img2 = rng.random((5, 7, 4), dtype=np.float32)
+    uv = rng.uniform(-0.2, 1.2, (64, 2)).astype(np.float32)
+    out = pocl.run_launch(path, Launch("sample2", (64,), (16,), (
+        ImageArg("img", img2[None], "rgba32f"), SamplerArg("s"), BufferArg("uv", uv.reshape(-1)),
+        BufferArg("out", np.zeros(256, np.float32)))))["out"].reshape(64, 4)
+    expected = sample_linear_2d(img2.astype(np.float64), uv[:, 0].astype(np.float64), uv[:, 1].astype(np.float64))
+    np.testing.assert_allclose(out, expected, atol=1e-5)
+    vol = rng.random((3, 4, 6, 4), dtype=np.float32)
+    uvw = np.concatenate([rng.uniform(-0.2, 1.2, (64, 3)), np.zeros((64, 1))], axis=1).astype(np.float32)
+    out = pocl.run_launch(path, Launch("sample3", (64,), (16,), (
+        ImageArg("img", vol, "rgba32f", dims=3), SamplerArg("s"), BufferArg("uvw", uvw.reshape(-1)),
+        BufferArg("out", np.zeros(256, np.float32)))))["out"].reshape(64, 4)
+    u, v, w = (uvw[:, i].astype(np.float64) for i in range(3))
+    np.testing.assert_allclose(out, sample_linear_3d(vol.astype(np.float64), u, v, w), atol=1e-5)
