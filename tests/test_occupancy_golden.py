@@ -91,3 +91,52 @@ def _check_config_registers(where, target, kernel, row):
     if target.generation in ("gfx6", "gfx7"):   # GFX8+ encode SGPRs in 8s but allocate in 16s
         assert row["sgprs_allocated"] == (((rsrc1 >> 6) & 0xF) + 1) * target.sgpr.granule, where
     assert row["lds_allocated_bytes"] == ((rsrc2 >> 15) & 0x1FF) * target.lds.granule_bytes, where
+
+
+# ----------------------------------------------------- each documented compiler model, witnessed by the compiler
+LDS_CL = """__attribute__((reqd_work_group_size(64, 1, 1)))
+__kernel void lds_k(__global float *out) {
+    __local float tmp[N];
+    int i = get_local_id(0);
+    tmp[i] = out[i];
+    barrier(CLK_LOCAL_MEM_FENCE);
+    out[i] = tmp[N - 1 - i];
+}
+"""
+SGPR_CL = """__attribute__((reqd_work_group_size(64, 1, 1)))
+__kernel void sgpr_k(__global float *out) {
+    out[get_global_id(0)] = 1.0f;
+    __asm__ volatile("" ::: "s97");   /* s0..s97 in use: 100-102 SGPRs with VCC (and FLAT_SCRATCH) */
+}
+"""
+PLAIN_CL = "__kernel void plain_k(__global float *out) { out[get_global_id(0)] = 2.0f; }\n"
+LDS_COMP = """#version 450
+layout(local_size_x = 64) in;
+layout(std430, binding = 0) buffer B { float d[]; };
+shared float s[1250];
+void main() {
+    uint i = gl_LocalInvocationID.x;
+    for (uint k = i; k < 1250u; k += 64u) s[k] = d[k];
+    barrier();
+    d[gl_GlobalInvocationID.x] = s[1249u - i];
+}
+"""
+
+
+@pytest.mark.parametrize("name, text, defines, target, group, compiler, hardware, key", [
+    ("lds.cl", LDS_CL, {"N": 1024}, "hd7970", None, 2, 4, "llvm16-gfx6-lds-32k"),     # 4096 B
+    ("lds.cl", LDS_CL, {"N": 1250}, "ps4", None, 4, 3, "llvm16-no-lds-granule"),      # 5000 B
+    ("sgpr.cl", SGPR_CL, {}, "ps4", None, 5, 4, "llvm16-sgpr-table"),                 # 97..104 SGPRs
+    ("plain.cl", PLAIN_CL, {}, "ps4", 128, 10, 8, "llvm16-assumed-group-size"),
+    ("plain.cl", PLAIN_CL, {}, "ps4-pro", None, 10, 8, "llvm16-wave-slots"),
+    ("lds.comp", LDS_COMP, {}, "ps4", None, 4, 3, "radv-lds-per-simd"),               # 5120 B
+])
+def test_compiler_model_witness(tmp_path, name, text, defines, target, group, compiler, hardware, key):
+    from gcnsim.compile import compile_source
+    path = tmp_path / name
+    path.write_text(text)
+    (kernel,) = compile_source(path, target, defines=defines)
+    result = kernel_occupancy(kernel, load_target(target), group)
+    assert (kernel.compiler_waves_per_simd, result.occupancy.waves_per_simd) == (compiler, hardware)
+    assert result.model.waves_per_simd == compiler and key in result.model.models
+    assert result.occupancy_note.startswith(f"the compiler prints {compiler}, the hardware rule gives {hardware}")
