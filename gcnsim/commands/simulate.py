@@ -10,6 +10,9 @@ from gcnsim.errors import BadInput, KernelFailure
 from gcnsim.jsonout import dumps, envelope
 
 
+EMULATED_GENERATIONS = ("gfx6", "gfx7", "gfx8")
+
+
 def add_arguments(parser) -> None:
     parser.add_argument("source", help="OpenCL C file (with --launch) or EFFECT[:PASS] (see `gcnsim effects`)")
     parser.add_argument("--launch", default=None, help="launch file (TOML) for a SOURCE (docs/emulator.md)")
@@ -28,6 +31,10 @@ def run(args) -> int:
     from gcnsim.targets import load_target, parse_set_options, target_config, with_overrides
 
     target = with_overrides(load_target(args.target), parse_set_options(args.overrides))
+    generation = str(getattr(target, "generation", ""))
+    if generation not in EMULATED_GENERATIONS:
+        raise BadInput(f"target {target.name} is {generation or 'of unknown generation'}; the emulator runs GFX6-GFX8 "
+                       f"GCN code ({', '.join(EMULATED_GENERATIONS)}): use e.g. --target ps4, hd7970 or r9-nano")
     if args.max_instructions is not None and args.max_instructions <= 0:
         raise BadInput(f"--max-instructions {args.max_instructions}: give a positive instruction count")
     if args.launch is not None or Path(args.source).suffix:
@@ -49,6 +56,9 @@ def _simulate_source(args, target) -> dict:
 
     if args.launch is None:
         raise BadInput(f"{args.source}: simulating a source file needs --launch FILE.toml (docs/emulator.md)")
+    if Path(args.source).suffix.lower() != ".cl":
+        raise BadInput(f"{args.source}: the emulator runs OpenCL C kernels (.cl, clang's amdgcn-- ABI); GLSL/HLSL "
+                       f"compute shaders use RADV's ABI, which it does not model")
     launch = load_launch(args.launch)
     options = options_from_args(args)
     if options.kernel and options.kernel != launch.kernel:
