@@ -158,3 +158,17 @@ def measure_many(jobs: Sequence[tuple[str, str, str, str]], *, timing: bool = Tr
             if progress:
                 progress(i, len(work))
         return results
+
+
+def measure_kernel(source, launch: Launch, target, *, label: str | None = None, kernel: str | None = None,
+                   timing: bool = True, **options) -> PassMeasurement:
+    """A user's own kernel + launch as one gate/compare row: (label, "default", kernel name, target)."""
+    target = target_of(target)
+    compiled = compile_kernel(source, target, kernel=kernel or launch.kernel, **options)
+    occ = analyse(compiled, target, launch.group_size).occupancy
+    sim = time_dispatch(compiled, launch, target) if timing else None
+    return PassMeasurement(effect=label or compiled.name, variant="default", pass_name=compiled.name,
+                           target=target.name, vgprs=compiled.vgprs, sgprs=compiled.sgprs,
+                           lds_bytes=compiled.lds_bytes, waves_per_simd=occ.waves_per_simd, limiter=occ.limiter,
+                           group_size=occ.group_size, time_ms=sim.time_ms if sim else None,
+                           cycles=sim.cycles if sim else None, stalls=_stall_shares(sim) if sim else {})

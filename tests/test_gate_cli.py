@@ -1,0 +1,98 @@
+"""gcnsim gate end to end: a fresh baseline passes, halved times fail with exit 1, a broken baseline exits 2."""
+import json
+
+import pytest
+
+from gcnsim.paths import SHADERS_DIR
+
+pytestmark = pytest.mark.toolchain
+
+
+@pytest.fixture(scope="module")
+def gate_config(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("gate")
+    config = folder / "GATE.toml"
+    config.write_text(f"""
+targets = ["ps4", "xb1"]
+[[kernel]]
+name = "copy"
+source = "{SHADERS_DIR / 'launches' / 'copy.cl'}"
+launch = "{SHADERS_DIR / 'launches' / 'copy.toml'}"
+include_dirs = ["{SHADERS_DIR}"]
+""")
+    return config
+
+
+@pytest.fixture(scope="module")
+def baseline(gate_config, tmp_path_factory):
+    import cli
+    path = tmp_path_factory.mktemp("base") / "baseline.json"
+    assert cli.main(["gate", "--baseline", str(path), "--update", "--config", str(gate_config), "--summary", ""]) == 0
+    return path
+
+
+def test_fresh_baseline_passes(run_cli, gate_config, baseline, tmp_path):
+    summary = tmp_path / "summary.md"
+    code, out, err = run_cli(["gate", "--baseline", baseline, "--config", gate_config, "--summary", summary])
+    assert code == 0, err
+    assert "gate PASSED: 2 passes" in out
+    assert "PASSED" in summary.read_text()
+    rows = json.loads(baseline.read_text())["rows"]
+    assert {r["target"] for r in rows} == {"ps4", "xb1"} and all(r["time_ms"] > 0 for r in rows)
+
+
+def test_halved_baseline_times_fail_with_a_readable_table(run_cli, gate_config, baseline, tmp_path):
+    doc = json.loads(baseline.read_text())
+    for row in doc["rows"]:
+        row["time_ms"] /= 2
+    halved = tmp_path / "halved.json"
+    halved.write_text(json.dumps(doc))
+    summary = tmp_path / "summary.md"
+    code, out, err = run_cli(["gate", "--baseline", halved, "--config", gate_config, "--summary", summary])
+    assert code == 1
+    assert "Your change regressed" in out and "copy/default/copy/ps4" in out and "+100.0%" in out
+    assert "REGRESSION" in out and "gate FAILED: 2 regression(s)" in err
+    assert "| copy/default/copy/xb1" in summary.read_text()
+
+
+def test_model_change_is_reported_apart(run_cli, gate_config, baseline, tmp_path):
+    doc = json.loads(baseline.read_text())
+    doc["model"] = "0.0-old"
+    for row in doc["rows"]:
+        row["time_ms"] /= 2
+    older = tmp_path / "older.json"
+    older.write_text(json.dumps(doc))
+    code, out, _ = run_cli(["gate", "--baseline", older, "--config", gate_config, "--summary", ""])
+    assert code == 1 and "Toolchain or model changed (timing model 0.0-old ->" in out
+    code, out, _ = run_cli(["gate", "--baseline", older, "--config", gate_config, "--summary", "",
+                            "--accept-toolchain"])
+    assert code == 0 and "accepted" in out
+
+
+@pytest.mark.parametrize("text", ["{broken", '{"rows": 3}', "[]"])
+def test_broken_baseline_exits_2(run_cli, gate_config, tmp_path, text):
+    broken = tmp_path / "broken.json"
+    broken.write_text(text)
+    code, out, err = run_cli(["gate", "--baseline", broken, "--config", gate_config])
+    assert code == 2 and str(broken) in err and "Traceback" not in err and out == ""
+
+
+def test_missing_baseline_and_bad_config_exit_2(run_cli, tmp_path, gate_config):
+    code, _, err = run_cli(["gate", "--baseline", tmp_path / "none.json", "--config", gate_config])
+    assert code == 2 and "--update" in err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[kernel]]\nsource = "nope.cl"\nlaunch = "nope.toml"\n')
+    code, _, err = run_cli(["gate", "--baseline", tmp_path / "b.json", "--update", "--config", bad])
+    assert code == 2 and "kernel[0]: source" in err
+
+
+def test_default_gate_set_on_an_effect(run_cli, tmp_path):
+    path = tmp_path / "fx.json"
+    code, out, err = run_cli(["gate", "--baseline", path, "--update", "--effects", "pom", "--targets", "ps4",
+                              "--size", "small", "--jobs", "1"])
+    assert code == 0, err
+    rows = json.loads(path.read_text())["rows"]
+    assert [(r["effect"], r["variant"], r["pass"], r["target"]) for r in rows] == [("pom", "default", "pom", "ps4")]
+    code, out, err = run_cli(["gate", "--baseline", path, "--effects", "pom", "--targets", "ps4", "--size", "small",
+                              "--jobs", "1", "--summary", ""])
+    assert code == 0 and "PASSED" in out
