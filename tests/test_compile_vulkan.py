@@ -72,15 +72,28 @@ def test_aco_and_llvm_on_gfx8_both_give_their_own_disassembly():
     assert "Instructions" in aco.statistics and "Instructions" not in llvm.statistics   # ACO-only figures
 
 
-def test_gfx7_aco_statistics_with_isa_text_from_radv_llvm_clearly_labelled():
+def _listed_code_bytes(isa_text: str) -> int:
+    return 4 * sum(len(line.split(";")[1].split()) for line in isa_text.splitlines() if ";" in line)
+
+
+def test_gfx7_aco_code_is_decoded_by_the_clrxdisasm_stand_in():
     aco = one(STARTER / "image_sample.comp", "ps4")
-    llvm = one(STARTER / "image_sample.comp", "ps4", compiler="llvm")
     assert aco.mcpu == "bonaire" and aco.compiler == "aco"
-    assert "ACO prints no GFX6/7 disassembly" in aco.isa_source or "decoder" in aco.isa_source
-    assert "image_sample" in aco.isa_text
+    assert "ACO's GFX6/7 machine code decoded by gcnsim's clrxdisasm stand-in" in aco.isa_source
+    assert "image_sample" in aco.isa_text and "s_endpgm" in aco.isa_text
+    assert _listed_code_bytes(aco.isa_text) == aco.code_bytes    # every byte of ACO's code is in the listing
     # golden: ACO's own figures differ from LLVM's (32 vs 24 SGPRs): statistics really are ACO's
+    llvm = one(STARTER / "image_sample.comp", "ps4", compiler="llvm")
     assert (aco.vgprs, aco.sgprs, aco.code_bytes) == (8, 32, 180)
     assert (llvm.vgprs, llvm.sgprs, llvm.code_bytes) == (8, 24, 200)
+
+
+def test_gfx6_aco_without_the_decoder_takes_isa_text_from_radv_llvm_clearly_labelled(monkeypatch):
+    monkeypatch.setattr(vulkan, "_clrxdisasm_dir", lambda: None)
+    aco = one(STARTER / "image_sample.comp", "hd7970")
+    assert "ACO prints no GFX6/7 disassembly" in aco.isa_source and "statistics are ACO's" in aco.isa_source
+    assert "image_sample" in aco.isa_text
+    assert _listed_code_bytes(aco.isa_text) == 200 != aco.code_bytes == 180   # LLVM's code, ACO's figures
 
 
 def test_hlsl_entry_points_are_found_and_selectable():

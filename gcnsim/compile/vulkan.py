@@ -63,7 +63,7 @@ def _cached_compile(source: Path, target: Any, family: str, language: str, entry
     key = cache.make_key(source_path=source, include_dirs=dirs, defines=defines, flags=(language, entry),
                          mcpu=family, compiler=f"radv-{compiler}", compiler_version=_toolchain_stamp(),
                          extra=(getattr(target, "name", str(target)), cache.file_digest(__file__),
-                                cache.file_digest(WORKER)))
+                                cache.file_digest(WORKER), _decoder_stamp()))
     build = lambda: [_compile(source, target, family, language, entry, defines, dirs, compiler)]  # noqa: E731
     return cache.cached(key, build)
 
@@ -280,6 +280,15 @@ def worker_env(family: str, compiler: str, runtime_dir: str) -> dict[str, str]:
     return env
 
 
+def _decoder_stamp() -> str:
+    """The GFX6/7 decoder's identity (its code and tables), or 'none': it changes the ISA text of GFX6/7 ACO."""
+    folder = _clrxdisasm_dir()
+    if not folder:
+        return "none"
+    package = Path(folder).parent
+    return ";".join(cache.file_digest(p) for p in sorted(package.glob("*.py")) + sorted(package.glob("*.json")))
+
+
 def _clrxdisasm_dir() -> str | None:
     """Folder holding gcnsim's `clrxdisasm` stand-in (the GFX6/7 decoder), if it is installed in this tree."""
     folder = Path(__file__).with_name("gcn_decode") / "bin"
@@ -350,10 +359,10 @@ def _assembly(exe: dict, compiler: str, family: str, generation: str) -> tuple[s
     text = exe["representations"].get("Assembly", "")
     backend = "RADV LLVM backend" if compiler == "llvm" else "RADV ACO"
     if text.strip() and NO_ASSEMBLY not in text and "clrxdisasm not found" not in text:
-        source = backend
+        source = f"{backend} disassembly ({family})"
         if compiler == "aco" and generation in ("gfx6", "gfx7"):
-            source = "RADV ACO (decoded by gcnsim GFX6/7 decoder as clrxdisasm)"
-        return _clean_assembly(text), f"{source} disassembly ({family})"
+            source += ": ACO's GFX6/7 machine code decoded by gcnsim's clrxdisasm stand-in (gcn_decode)"
+        return _clean_assembly(text), source
     if compiler == "llvm":
         raise ToolchainError(f"RADV (LLVM backend, family {family})", "printed no disassembly")
     return "", (f"RADV LLVM backend disassembly ({family}): ACO prints no GFX6/7 disassembly here, so the ISA "

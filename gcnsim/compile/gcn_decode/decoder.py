@@ -214,7 +214,7 @@ def _buffer(entry: dict, words: list[int], pos: int, literal: int | None) -> str
         ops.append(f"dfmt:{bits(w0, 19, 4)}")
         ops.append(f"nfmt:{bits(w0, 23, 3)}")
     ops.append(source(field(words, fmt, "soffset"), 1))
-    flags = [f for f, on in (("offen", offen), ("idxen", idxen), ("addr64", addr64)) if on]
+    flags = [f for f, on in (("idxen", idxen), ("offen", offen), ("addr64", addr64)) if on]   # LLVM's order
     if bits(w0, 0, 12):
         flags.append(f"offset:{bits(w0, 0, 12)}")
     flags += [f for f, on in (("glc", bits(w0, 14, 1)), ("slc", bits(words[1], 22, 1)),
@@ -262,7 +262,12 @@ def _ds(entry: dict, words: list[int], pos: int, literal: int | None) -> str:
 
 
 def _flat(entry: dict, words: list[int], pos: int, literal: int | None) -> str:
-    ops = [_operand(words, "FLAT", s, None) for s in entry["operands"] if s[0] is not None]
+    specs = [s for s in entry["operands"] if s[0] is not None]
+    ops = [_operand(words, "FLAT", s, None) for s in specs]
+    if "atomic" in entry["name"] and bits(words[0], 16, 1) and not any(s[0] == "vdst" for s in specs):
+        data = next((s[2] for s in specs if s[0] == "data"), 1)   # glc: the pre-op value comes back in vdst
+        width = data // 2 if "cmpswap" in entry["name"] else data
+        ops.insert(0, _range("v", field(words, "FLAT", "vdst"), max(width, 1)))
     flags = [f for f, on in (("glc", bits(words[0], 16, 1)), ("slc", bits(words[0], 17, 1)),
                              ("tfe", bits(words[1], 23, 1))) if on]
     return _join(entry["name"], ops, "".join(f" {f}" for f in flags))

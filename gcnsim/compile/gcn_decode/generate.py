@@ -192,10 +192,15 @@ def candidates_from_isa_table(generation: str) -> list[tuple[str, str]]:
     return [(n, table.lookup(generation, n).encoding) for n in table.names(generation)]
 
 
+def render(entries: list[dict]) -> str:
+    """One opcode per line: reviewable diffs when LLVM or the templates change."""
+    return "[\n" + ",\n".join(json.dumps(e, sort_keys=True) for e in entries) + "\n]\n"
+
+
 def main() -> None:
     for generation in MCPU:
         entries = build(generation, candidates_from_isa_table(generation))
-        (HERE / f"{generation}.json").write_text(json.dumps(entries, indent=0, sort_keys=True) + "\n")
+        (HERE / f"{generation}.json").write_text(render(entries))
         print(f"{generation}: {len(entries)} opcodes")
 
 

@@ -1,0 +1,214 @@
+"""GFX6/7 decoder: round trips through LLVM's assembler (llvm-mc-16 -mcpu=tahiti/bonaire -show-encoding).
+
+decode(assemble(text)) re-assembles to the same machine words, for hypothesis-chosen operands and for every
+instruction ACO emits for the starter shaders on GFX6 and GFX7."""
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gcnsim.compile.gcn_decode import DecodeError, decode
+from gcnsim.compile.gcn_decode import generate
+from gcnsim.compile.gcn_decode.clrx import listing
+from gcnsim.paths import SHADERS_DIR
+
+pytestmark = pytest.mark.toolchain
+MCPU = {"gfx6": "tahiti", "gfx7": "bonaire"}
+WAITCNT_FIELDS = 0xFFFF0F7F   # GFX6/7 s_waitcnt uses vmcnt[3:0] expcnt[6:4] lgkmcnt[11:8]; ACO sets the rest
+
+
+def assemble(lines: list[str], generation: str) -> dict[int, list[int]]:
+    """Line index -> machine words for every line llvm-mc accepts."""
+    accepted = generate.assemble_all(lines, MCPU[generation])
+    return {i: [int.from_bytes(bytes(b[k:k + 4]), "little") for k in range(0, len(b), 4)]
+            for i, (_, b) in accepted.items()}
+
+
+# ---------------------------------------------------------------- operand strategies
+
+def sreg(width=1):
+    align = min(width, 4)
+    return st.integers(0, (100 - width) // align).map(
+        lambda n: f"s{n * align}" if width == 1 else f"s[{n * align}:{n * align + width - 1}]")
+
+
+def vreg(width=1):
+    return st.integers(0, 255 - width).map(lambda n: f"v{n}" if width == 1 else f"v[{n}:{n + width - 1}]")
+
+
+INLINE = st.one_of(st.integers(-16, 64).map(str), st.sampled_from(["0.5", "-0.5", "1.0", "-1.0", "2.0", "-4.0"]))
+LITERAL = st.integers(65, 0xFFFFFFFF).map(lambda n: f"0x{n:x}")
+SSRC = st.one_of(sreg(), INLINE, LITERAL, st.sampled_from(["vcc_lo", "vcc_hi", "m0", "exec_lo"]))
+VSRC = st.one_of(vreg(), sreg(), INLINE, LITERAL)
+VOP3_SRC = st.one_of(vreg(), INLINE)
+
+
+def modified(src):
+    return st.tuples(src, st.booleans(), st.booleans()).map(
+        lambda t: ("-" if t[1] else "") + (f"|{t[0]}|" if t[2] else t[0]))
+
+
+def fmt(template: str, **parts):
+    return st.fixed_dictionaries(parts).map(lambda d: template.format(**d))
+
+
+FLAGS = st.lists(st.sampled_from(["glc", "slc"]), unique=True).map(lambda f: " ".join(f))
+OMOD = st.sampled_from(["", " clamp", " mul:2", " mul:4", " div:2", " clamp mul:2"])
+SCALAR = [
+    fmt("s_add_u32 {d}, {a}, {b}", d=sreg(), a=SSRC, b=sreg()),
+    fmt("s_and_b64 {d}, {a}, {b}", d=sreg(2), a=sreg(2), b=st.sampled_from(["exec", "vcc", "s[10:11]"])),
+    fmt("s_lshl_b32 {d}, {a}, {b}", d=sreg(), a=sreg(), b=INLINE.filter(lambda s: "." not in s)),
+    fmt("s_bfe_u32 {d}, {a}, {b}", d=sreg(), a=sreg(), b=LITERAL),
+    fmt("s_mov_b32 {d}, {a}", d=sreg(), a=SSRC),
+    fmt("s_mov_b64 {d}, {a}", d=sreg(2), a=sreg(2)),
+    fmt("s_and_saveexec_b64 {d}, {a}", d=sreg(2), a=sreg(2)),
+    fmt("s_cmp_lg_u32 {a}, {b}", a=SSRC, b=sreg()),
+    fmt("s_movk_i32 {d}, 0x{k:x}", d=sreg(), k=st.integers(0, 0xFFFF)),
+    fmt("s_waitcnt vmcnt({a}) expcnt({b}) lgkmcnt({c})", a=st.integers(0, 14), b=st.integers(0, 6),
+        c=st.integers(0, 14)),
+    fmt("s_nop {n}", n=st.integers(0, 7)),
+    st.sampled_from(["s_endpgm", "s_barrier"]),
+    fmt("s_load_dwordx{w} {d}, {b}, 0x{o:x}", w=st.sampled_from([2]), d=sreg(2), b=sreg(2), o=st.integers(0, 255)),
+    fmt("s_load_dwordx4 {d}, {b}, 0x{o:x}", d=sreg(4), b=sreg(2), o=st.integers(0, 255)),
+    fmt("s_buffer_load_dword {d}, {b}, 0x{o:x}", d=sreg(), b=sreg(4), o=st.integers(0, 255)),
+]
+VECTOR = [
+    fmt("v_add_f32_e32 {d}, {a}, {b}", d=vreg(), a=VSRC, b=vreg()),
+    fmt("v_mul_f32_e32 {d}, {a}, {b}", d=vreg(), a=VSRC, b=vreg()),
+    fmt("v_cndmask_b32_e32 {d}, {a}, {b}, vcc", d=vreg(), a=VSRC, b=vreg()),
+    fmt("v_add_i32_e32 {d}, vcc, {a}, {b}", d=vreg(), a=VSRC, b=vreg()),
+    fmt("v_mac_f32_e32 {d}, {a}, {b}", d=vreg(), a=VSRC, b=vreg()),
+    fmt("v_mov_b32_e32 {d}, {a}", d=vreg(), a=VSRC),
+    fmt("v_rcp_f32_e32 {d}, {a}", d=vreg(), a=VSRC),
+    fmt("v_readfirstlane_b32 {d}, {a}", d=sreg(), a=vreg()),
+    fmt("v_cmp_lt_f32_e32 vcc, {a}, {b}", a=VSRC, b=vreg()),
+    fmt("v_mad_f32 {d}, {a}, {b}, {c}{o}", d=vreg(), a=modified(st.one_of(vreg(), sreg())), b=modified(VOP3_SRC),
+        c=modified(VOP3_SRC), o=OMOD),
+    fmt("v_add_f32_e64 {d}, {a}, {b}{o}", d=vreg(), a=modified(VOP3_SRC), b=modified(VOP3_SRC), o=OMOD),
+    fmt("v_cmp_gt_f32_e64 {d}, {a}, {b}", d=sreg(2), a=VOP3_SRC, b=vreg()),
+    fmt("v_bfe_u32 {d}, {a}, {b}, {c}", d=vreg(), a=st.one_of(vreg(), sreg()), b=VOP3_SRC, c=VOP3_SRC),
+    fmt("v_mul_lo_u32 {d}, {a}, {b}", d=vreg(), a=st.one_of(vreg(), sreg()), b=vreg()),
+    fmt("v_cndmask_b32_e64 {d}, {a}, {b}, {c}", d=vreg(), a=VOP3_SRC, b=vreg(), c=sreg(2)),
+    fmt("v_add_i32_e64 {d}, {c}, {a}, {b}", d=vreg(), c=sreg(2), a=VOP3_SRC, b=vreg()),
+]
+MEMORY = [
+    fmt("buffer_load_dword{w} {d}, {a}, {r}, {o} offen offset:{n} {f}", w=st.sampled_from(["", "x2", "x4"]),
+        d=vreg(4), a=vreg(), r=sreg(4), o=st.one_of(sreg(), st.just("0")), n=st.integers(0, 4095), f=FLAGS),
+    fmt("buffer_store_dword {d}, {a}, {r}, {o} idxen offen {f}", d=vreg(), a=vreg(2), r=sreg(4),
+        o=st.one_of(sreg(), INLINE.filter(lambda s: "." not in s)), f=FLAGS),
+    fmt("buffer_load_dword {d}, off, {r}, {o} offset:{n}", d=vreg(), r=sreg(4), o=sreg(), n=st.integers(0, 4095)),
+    fmt("ds_read_b32 {d}, {a} offset:{n}", d=vreg(), a=vreg(), n=st.integers(0, 65535)),
+    fmt("ds_write_b32 {a}, {b} offset:{n}", a=vreg(), b=vreg(), n=st.integers(0, 65535)),
+    fmt("ds_read2_b32 {d}, {a} offset0:{x} offset1:{y}", d=vreg(2), a=vreg(), x=st.integers(0, 255),
+        y=st.integers(0, 255)),
+    fmt("ds_add_u32 {a}, {b}", a=vreg(), b=vreg()),
+    fmt("image_sample {d}, {a}, {r}, {s} dmask:0x{m:x} {f}", d=vreg(4), a=vreg(2), r=sreg(8), s=sreg(4),
+        m=st.integers(1, 15), f=FLAGS),
+    fmt("image_load {d}, {a}, {r} dmask:0x{m:x} unorm", d=vreg(4), a=vreg(2), r=sreg(8), m=st.integers(1, 15)),
+]
+INSTRUCTIONS = st.one_of(*SCALAR, *VECTOR, *MEMORY)
+
+
+def _round_trip(lines: list[str], generation: str) -> None:
+    words = assemble(lines, generation)
+    assert len(words) >= len(lines) // 2, "most generated lines must be valid for llvm-mc"
+    texts = []
+    for i in sorted(words):
+        decoded = decode(words[i], generation)
+        assert len(decoded) == 1 and list(decoded[0].words) == words[i], (lines[i], decoded)
+        texts.append(decoded[0].text)
+    again = assemble(texts, generation)
+    for j, i in enumerate(sorted(words)):
+        assert again.get(j) == words[i], f"{lines[i]!r} -> {texts[j]!r}"
+
+
+@pytest.mark.parametrize("generation", ["gfx6", "gfx7"])
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(lines=st.lists(INSTRUCTIONS, min_size=30, max_size=60))
+def test_decoded_text_reassembles_to_the_same_words(generation, lines):
+    _round_trip(lines, generation)
+
+
+def test_flat_on_gfx7():
+    _round_trip(["flat_load_dword v4, v[6:7] glc", "flat_store_dwordx4 v[6:7], v[8:11] slc",
+                 "flat_atomic_add v4, v[6:7], v8 glc", "s_load_dword s4, s[2:3], 0x1234"], "gfx7")
+
+
+def test_branch_targets_are_byte_offsets_for_aco():
+    words = assemble(["s_nop 0", "s_cbranch_scc1 5", "s_branch 65534"], "gfx7")
+    code = [w for i in sorted(words) for w in words[i]]
+    texts = [d.text for d in decode(code, "gfx7")]
+    assert texts == ["s_nop 0", "s_cbranch_scc1 .L28_0", "s_branch .L4_0"]   # (1+1+5)*4, (2+1-2)*4
+
+
+@pytest.mark.parametrize("target,generation", [("ps4", "gfx7"), ("hd7970", "gfx6")])
+def test_acos_own_code_for_starter_shaders_round_trips(target, generation):
+    from gcnsim.compile.vulkan import compile_vulkan
+    for name in ("raymarch.comp", "lds_reduce_256.comp", "sampler_per_texture.comp", "vgpr_live_16.comp"):
+        kernel = compile_vulkan(SHADERS_DIR / "starter" / name, target)[0]
+        assert "clrxdisasm stand-in" in kernel.isa_source
+        body, printed = _listing_with_numeric_branches(kernel.isa_text)
+        reassembled = subprocess.run(["llvm-mc-16", "-arch=amdgcn", f"-mcpu={MCPU[generation]}", "-show-encoding"],
+                                     input="\n".join(body) + "\n", capture_output=True, text=True, check=True).stdout
+        got = []
+        for enc in re.findall(r"encoding: \[([^\]]*)\]", reassembled):
+            b = [int(x, 16) for x in enc.split(",")]
+            got += [int.from_bytes(bytes(b[k:k + 4]), "little") for k in range(0, len(b), 4)]
+        mask = lambda ws: [w & WAITCNT_FIELDS if (w >> 16) == 0xBF8C else w for w in ws]   # noqa: E731
+        assert mask(got) == mask(printed), name
+
+
+def _listing_with_numeric_branches(isa_text: str) -> tuple[list[str], list[int]]:
+    """Instruction texts and the machine words ACO printed next to them; branch labels become the numeric
+    SOPP offsets (llvm-mc -show-encoding leaves label fixups unresolved)."""
+    rows, labels, offset = [], {}, 0
+    for line in isa_text.splitlines():
+        text, _, hexwords = line.partition(";")
+        if re.fullmatch(r"(\s*[0-9a-f]{8})+\s*", hexwords):
+            words = [int(w, 16) for w in hexwords.split()]
+            rows.append((text.strip(), words, offset))
+            offset += 4 * len(words)
+        elif text.strip().endswith(":"):
+            labels[text.strip()[:-1]] = offset
+    body, printed = [], []
+    for text, words, at in rows:
+        name, _, target = text.partition(" ")
+        if name == "s_branch" or name.startswith("s_cbranch"):
+            text = f"{name} {(labels[target.strip()] - at - 4) // 4 & 0xFFFF}"
+        body.append(text)
+        printed += words
+    return body, printed
+
+
+def test_clrxdisasm_stand_in_protocol(tmp_path):
+    stand_in = generate.HERE / "bin" / "clrxdisasm"
+    env = {"GCNSIM_PYTHON": sys.executable, "PATH": "/usr/bin:/bin", "PYTHONPATH": str(SHADERS_DIR.parent)}
+    probe = subprocess.run([str(stand_in), "--version"], capture_output=True, text=True, env=env)
+    assert probe.returncode == 0 and probe.stdout == ""   # ACO's probe: stdout is the worker's JSON channel
+    code = tmp_path / "code.bin"
+    code.write_bytes(bytes.fromhex("0000 81bf"))           # s_endpgm, little-endian
+    out = subprocess.run([str(stand_in), "--gpuType=bonaire", "-r", str(code)], capture_output=True, text=True,
+                         env=env)
+    assert out.returncode == 0 and out.stdout == "/*00000000*/ s_endpgm\n"
+    code.write_bytes(b"\xff\xff\xff\xff")
+    bad = subprocess.run([str(stand_in), "--gpuType=tahiti", "-r", str(code)], capture_output=True, text=True, env=env)
+    assert bad.returncode == 1 and bad.stdout == ""        # nothing printed: gcnsim falls back to RADV's LLVM
+
+
+def test_undecodable_and_unsupported_chips_are_errors():
+    with pytest.raises(DecodeError):
+        listing(b"\x00\x00\x81\xbf", "fiji")
+    with pytest.raises(ValueError):
+        decode([0xFFFFFFFF], "gfx7")
+
+
+@pytest.mark.parametrize("generation", ["gfx6", "gfx7"])
+def test_tables_are_what_the_generator_produces(generation):
+    pytest.importorskip("gcnsim.isa.optable")
+    fresh = generate.render(generate.build(generation, generate.candidates_from_isa_table(generation)))
+    assert fresh == (generate.HERE / f"{generation}.json").read_text(), "rerun python -m gcnsim.compile.gcn_decode.generate"
