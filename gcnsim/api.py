@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from .compile import compile_source
 from .compile.kernel import CompiledKernel
@@ -172,3 +172,40 @@ def measure_kernel(source, launch: Launch, target, *, label: str | None = None, 
                            lds_bytes=compiled.lds_bytes, waves_per_simd=occ.waves_per_simd, limiter=occ.limiter,
                            group_size=occ.group_size, time_ms=sim.time_ms if sim else None,
                            cycles=sim.cycles if sim else None, stalls=_stall_shares(sim) if sim else {})
+
+
+def totals_under_overrides(effect: str, variant: str, size: str, target,
+                           overrides: Sequence[Mapping[str, Any]]) -> list[float]:
+    """The effect's total ms on `target` with each set of target-field overrides (what-if / sensitivity). The
+    passes are compiled and emulated once; only the timing model runs per override."""
+    from effects.runner import INCLUDE_DIRS, pass_launches, source_path
+    from .targets import with_overrides
+    target = target_of(target)
+    items, names = [], []
+    for spec, launch in pass_launches(effect, variant, size):
+        kernel = compile_kernel(source_path(spec), target, kernel=spec.kernel, defines=dict(spec.defines),
+                                include_dirs=[str(d) for d in INCLUDE_DIRS])
+        program = parse(kernel, target)
+        items.append((emulate(kernel, launch, program).trace, program, kernel))
+        names.append(spec.name)
+    return [simulate_sequence(items, with_overrides(target, dict(o)), names=names).total_ms for o in overrides]
+
+
+def _totals_job(job):
+    return totals_under_overrides(*job)
+
+
+def totals_many(jobs: Sequence[tuple], *, processes: int | None = None,
+                progress: Callable[[int, int], None] | None = None) -> list[list[float]]:
+    """totals_under_overrides for every (effect, variant, size, target, overrides) job, in spawned processes."""
+    import multiprocessing
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+    processes = max(1, min(processes or os.cpu_count() or 1, len(jobs)))
+    with ProcessPoolExecutor(max_workers=processes, mp_context=multiprocessing.get_context("spawn")) as pool:
+        out = []
+        for i, result in enumerate(pool.map(_totals_job, jobs), start=1):
+            out.append(result)
+            if progress:
+                progress(i, len(jobs))
+        return out

@@ -1,0 +1,119 @@
+"""The talk's lessons as measured variant pairs (lessons.toml), with a sensitivity check against every figure the
+target files mark as a guess: does the winner stay the winner when that figure moves by +-50%?"""
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+LESSONS_FILE = Path(__file__).with_name("lessons.toml")
+SENSITIVITY_FACTORS = (0.5, 1.5)
+
+
+@dataclass(frozen=True)
+class Lesson:
+    id: str
+    lesson: str
+    quote: str
+    effect: str
+    faster: str   # the variant the talk says wins
+    slower: str
+
+
+@dataclass(frozen=True)
+class Flip:
+    parameter: str
+    factor: float
+    faster_ms: float
+    slower_ms: float
+
+
+@dataclass(frozen=True)
+class LessonVerdict:
+    lesson: Lesson
+    ms: Mapping[str, tuple[float | None, float | None]]   # target -> (faster variant ms, slower variant ms)
+    flips: tuple[Flip, ...]                               # sensitivity runs where the winner changed
+    sensitivity_target: str
+    sensitivity_runs: int
+
+    def holds(self, target: str) -> bool | None:
+        fast, slow = self.ms.get(target, (None, None))
+        if fast is None or slow is None:
+            return None
+        return fast < slow
+
+
+def load_lessons(path: Path = LESSONS_FILE) -> list[Lesson]:
+    from effects.registry import get_effect
+    doc = tomllib.loads(path.read_text())
+    lessons = []
+    for raw in doc["lesson"]:
+        lesson = Lesson(**raw)
+        effect = get_effect(lesson.effect)
+        effect.parse_variant(lesson.faster)
+        effect.parse_variant(lesson.slower)   # a renamed variant fails loudly here, not in the review
+        lessons.append(lesson)
+    return lessons
+
+
+def guess_overrides(target) -> list[tuple[str, float, dict[str, Any]]]:
+    """(parameter, factor, overrides) for every guessed figure at each factor; integers stay integers (>= 1)."""
+    from ..targets import target_config
+    flat = _flatten(target_config(target))
+    out = []
+    for name in target.guesses():
+        value = flat.get(name)
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            continue
+        for factor in SENSITIVITY_FACTORS:
+            moved = value * factor
+            if isinstance(value, int):
+                moved = max(1, round(moved))
+            out.append((name, factor, {name: moved}))
+    return out
+
+
+def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    flat = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(_flatten(value, name + "."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def sensitivity_jobs(lessons: Sequence[Lesson], target, size: str) -> list[tuple]:
+    """One job per (effect, variant): the un-moved target first, then every guess moved (see guess_overrides)."""
+    overrides = [{}] + [o for _, _, o in guess_overrides(target)]
+    jobs = []
+    for lesson in lessons:
+        for variant in (lesson.faster, lesson.slower):
+            job = (lesson.effect, variant, size, target.name, overrides)
+            if job not in jobs:
+                jobs.append(job)
+    return jobs
+
+
+def verdicts(lessons: Sequence[Lesson], totals: Mapping[tuple[str, str, str], float | None], target, size: str,
+             sensitivity: Mapping[tuple[str, str], Sequence[float]]) -> list[LessonVerdict]:
+    """totals: (effect, variant, target) -> effect total ms; sensitivity: (effect, variant) -> totals of its
+    sensitivity job (un-moved first) on `target` at `size`."""
+    moves = guess_overrides(target)
+    targets = list(dict.fromkeys(t for _, _, t in totals))
+    out = []
+    for lesson in lessons:
+        ms = {t: (totals.get((lesson.effect, lesson.faster, t)), totals.get((lesson.effect, lesson.slower, t)))
+              for t in targets}
+        fast = sensitivity.get((lesson.effect, lesson.faster))
+        slow = sensitivity.get((lesson.effect, lesson.slower))
+        flips = []
+        if fast and slow:
+            base = fast[0] < slow[0]
+            for (name, factor, _), f_ms, s_ms in zip(moves, fast[1:], slow[1:]):
+                if (f_ms < s_ms) != base:
+                    flips.append(Flip(name, factor, f_ms, s_ms))
+        out.append(LessonVerdict(lesson, ms, tuple(flips), target.name, len(moves) if fast and slow else 0))
+    return out
