@@ -280,3 +280,30 @@ def test_label_on_instruction_line_and_comment_text():
     ins = p.instructions[0]
     assert p.labels[".L1"] == 0 and ins.text == "s_branch .L1" and ins.branch_target == ".L1"
     assert p.blocks[0].successors == (0,)
+
+
+_MCPUS_OF = {"gfx6": ("tahiti",), "gfx7": ("bonaire",), "gfx8": ("fiji",), "gfx9": ("gfx900", "gfx906")}
+
+
+def _rejected_by_llvm_mc(names: list[str], mcpu: str) -> set[str]:
+    out = subprocess.run(["llvm-mc-16", "-arch=amdgcn", f"-mcpu={mcpu}", "-o", "/dev/null"],
+                         input="\n".join(names) + "\n", capture_output=True, text=True).stderr
+    rejected = set()
+    for line in out.splitlines():
+        parts = line.split(":", 4)
+        if len(parts) == 5 and parts[1].isdigit() and ("invalid instruction" in parts[4] or "not supported" in parts[4]):
+            rejected.add(names[int(parts[1]) - 1])
+    return rejected
+
+
+@pytest.mark.toolchain
+@pytest.mark.skipif(shutil.which("llvm-mc-16") is None, reason="llvm-mc-16 not installed")
+@pytest.mark.parametrize("gen", ["gfx6", "gfx7", "gfx8", "gfx9"])
+def test_every_table_opcode_exists_in_llvm(gen):
+    """Each opcode the table lists for a generation is one LLVM's assembler knows for that generation's GPUs
+    (operands left out: a known opcode fails with 'too few operands', an unknown one with 'invalid instruction')."""
+    names = load_table().names(gen)
+    rejected = set(names)
+    for mcpu in _MCPUS_OF[gen]:
+        rejected &= _rejected_by_llvm_mc(names, mcpu)
+    assert not rejected
