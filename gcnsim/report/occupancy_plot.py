@@ -11,7 +11,8 @@ PANELS = (
     ("sgprs", "SGPRs per wave (incl. VCC/FLAT_SCRATCH/XNACK)", "by_sgprs"),
     ("lds", "LDS bytes per workgroup", "by_lds"),
 )
-MAX_NAMES = 3        # kernel names per marked point; more are counted
+MAX_KEY_LINES = 16   # kernels listed in the key under the panels
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "h", "<", ">")
 SGPR_AXIS_MAX = 104  # every GCN generation can use this many (GFX8/9: 102 addressable + VCC)
 
 
@@ -44,21 +45,44 @@ def _curves(items, panel: str):
     return curves
 
 
-def _mark_kernels(ax, items, panel: str, by_field: str) -> None:
-    """One dot per distinct (used, limit) point, labelled with the kernels sitting there."""
-    points: OrderedDict = OrderedDict()
+def _mark_kernels(ax, items, panel: str, by_field: str, numbers: dict, markers: dict) -> None:
+    """A marker per kernel and target (shape = target), numbered as in the key under the figure."""
+    spots: OrderedDict = OrderedDict()
     for target, result in items:
         occ = result.occupancy
         used = {"vgprs": occ.vgprs, "sgprs": occ.sgprs, "lds": occ.lds_bytes}[panel]
-        names = points.setdefault((used, getattr(occ, by_field)), [])
-        label = f"{result.kernel} ({occ.waves_per_simd} waves, {occ.limiter})"
-        if label not in names:
-            names.append(label)
-    for index, ((used, limit), names) in enumerate(points.items()):
-        ax.plot([used], [limit], marker="o", markersize=7, color="black", zorder=5)
-        text = "\n".join(names[:MAX_NAMES]) + (f"\n+{len(names) - MAX_NAMES} more" if len(names) > MAX_NAMES else "")
-        ax.annotate(text, (used, limit), textcoords="offset points", xytext=(8, -12 - 22 * (index % 4)),
-                    fontsize=7, va="top", arrowprops={"arrowstyle": "-", "color": "0.5", "linewidth": 0.6})
+        limit = getattr(occ, by_field)
+        ax.plot([used], [limit], marker=markers[target.name], markersize=6, color="black", linestyle="none",
+                zorder=5, markerfacecolor="white" if limit != occ.waves_per_simd else "black")
+        spot = spots.setdefault((used, limit), [])
+        if numbers[result.kernel] not in spot:
+            spot.append(numbers[result.kernel])
+    for index, ((used, limit), spot) in enumerate(spots.items()):   # one label per spot
+        ax.annotate(_number_list(spot), (used, limit), textcoords="offset points",
+                    xytext=(4, 3 + 7 * (index % 2)), fontsize=7)
+
+
+def _number_list(numbers: list[int]) -> str:
+    """[1, 2, 3, 5] -> '1-3,5'."""
+    numbers = sorted(numbers)
+    runs, start = [], numbers[0]
+    for prev, cur in zip(numbers, numbers[1:] + [None]):
+        if cur != prev + 1 if cur is not None else True:
+            runs.append(f"{start}" if start == prev else f"{start}-{prev}")
+            start = cur
+    return ",".join(runs)
+
+
+def _key_lines(items, numbers: dict) -> list[str]:
+    """Kernel number -> 'name: target waves (limiter), ...' lines for the key under the panels."""
+    per_kernel: OrderedDict = OrderedDict()
+    for target, result in items:
+        occ = result.occupancy
+        per_kernel.setdefault(result.kernel, []).append(f"{target.name} {occ.waves_per_simd} ({occ.limiter})")
+    lines = [f"{numbers[name]}  {name}:  " + ",  ".join(cells) for name, cells in per_kernel.items()]
+    if len(lines) > MAX_KEY_LINES:
+        lines = lines[:MAX_KEY_LINES] + [f"... and {len(lines) - MAX_KEY_LINES} more kernels"]
+    return lines
 
 
 def plot_occupancy(items: list[tuple[object, KernelOccupancy]], path: str) -> None:
@@ -67,19 +91,30 @@ def plot_occupancy(items: list[tuple[object, KernelOccupancy]], path: str) -> No
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(16, 5.2))
+    numbers = {name: i + 1 for i, name in enumerate(OrderedDict.fromkeys(r.kernel for _, r in items))}
+    markers = {name: MARKERS[i % len(MARKERS)] for i, name in enumerate(OrderedDict.fromkeys(t.name for t, _ in items))}
+    key = _key_lines(items, numbers)
+    key_inches = 0.5 + 0.17 * len(key)
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5.2 + key_inches))
     for ax, (panel, xlabel, by_field) in zip(axes, PANELS):
         for (xs, ys), labels in _curves(items, panel).items():
             ax.plot(xs, ys, drawstyle="steps-post", linewidth=1.6, label=", ".join(labels))
-        _mark_kernels(ax, items, panel, by_field)
+        _mark_kernels(ax, items, panel, by_field, numbers, markers)
         ax.set_xlabel(xlabel)
         ax.set_ylabel("waves per SIMD")
         ax.set_ylim(0, 11.5)
         ax.set_yticks(range(0, 11))
         ax.grid(True, alpha=0.3)
-        ax.set_title(f"limit from {panel.upper() if panel == 'lds' else panel.upper()[:-1] + 's'}")
-        ax.legend(fontsize=7, loc="center right" if panel == "lds" else "upper right")
-    fig.suptitle("Occupancy (hardware rule): waves per SIMD against each resource; dots = the kernels")
-    fig.tight_layout()
+        ax.set_title({"vgprs": "limit from VGPRs", "sgprs": "limit from SGPRs", "lds": "limit from LDS"}[panel])
+        ax.legend(fontsize=7, loc="center right" if panel == "lds" else "upper right", title="rule for",
+                  title_fontsize=7)
+    for name, marker in markers.items():   # marker shapes per target, in the first panel's corner
+        axes[0].plot([], [], marker=marker, color="black", linestyle="none", label=f"kernel on {name}")
+    axes[0].legend(fontsize=7, loc="upper right", title="rule for / marker", title_fontsize=7)
+    fig.suptitle("Occupancy (hardware rule): waves per SIMD against each resource. Markers: kernels (filled = "
+                 "this resource is the limiter's level, hollow = another resource limits lower)")
+    fig.text(0.01, 0.01, "Kernels (waves/SIMD per target, limiter):\n" + "\n".join(key), fontsize=8,
+             va="bottom", family="monospace")
+    fig.tight_layout(rect=(0, key_inches / (5.2 + key_inches), 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
