@@ -112,7 +112,7 @@ def plot_occupancy(items: list[tuple[object, KernelOccupancy]], path: str) -> No
         axes[0].plot([], [], marker=marker, color="black", linestyle="none", label=f"kernel on {name}")
     axes[0].legend(fontsize=7, loc="upper right", title="rule for / marker", title_fontsize=7)
     fig.suptitle("Occupancy (hardware rule): waves per SIMD against each resource. Markers: kernels (filled = "
-                 "this resource is the limiter's level, hollow = another resource limits lower)")
+                 "this resource sets the kernel's occupancy, hollow = another resource limits it lower)")
     fig.text(0.01, 0.01, "Kernels (waves/SIMD per target, limiter):\n" + "\n".join(key), fontsize=8,
              va="bottom", family="monospace")
     fig.tight_layout(rect=(0, key_inches / (5.2 + key_inches), 1, 1))
