@@ -307,3 +307,15 @@ def test_every_table_opcode_exists_in_llvm(gen):
     for mcpu in _MCPUS_OF[gen]:
         rejected &= _rejected_by_llvm_mc(names, mcpu)
     assert not rejected
+
+
+def test_numeric_branch_offsets_become_labels():
+    # raw disassembly (llvm-objdump style): simm16 in dwords from the next instruction
+    p = parse_program("k:\n\ts_cmp_eq_u32 s0, 0\n\ts_cbranch_scc1 3\n\tv_mov_b32_e32 v0, 0x3f800000\n"
+                      "\ts_branch 65531\n\ts_endpgm\n", kernel="k", generation="gfx8")
+    scc1, back = p.instructions[1], p.instructions[3]
+    assert p.labels[scc1.branch_target] == 4          # 0x4 + 4 + 3*4 = 0x14: s_endpgm
+    assert p.labels[back.branch_target] == 0          # 0x10 + 4 - 5*4 = 0x0: the loop head
+    assert [b.successors for b in p.blocks] == [(2, 1), (0,), ()]
+    with pytest.raises(IsaParseError, match="not on an instruction"):
+        parse_program("k:\n\ts_branch 7\n\ts_endpgm\n", kernel="k", generation="gfx8")

@@ -291,6 +291,24 @@ def _label_key(name: str) -> str:
     return re.sub(r"^\.?L?(?=BB)", "", name)
 
 
+def _offset_label(ins: Instruction, instructions: list, labels: dict, kernel: str) -> str:
+    """A branch written as its simm16 (raw disassembly, `s_branch 3`): the target is the next instruction's
+    address + 4 * simm16 (signed); it gets a label `.Laddr_<hex>` at that instruction."""
+    simm16 = ins.operands[0].value & 0xFFFF
+    target = ins.address + 4 + 4 * (simm16 - 0x10000 if simm16 & 0x8000 else simm16)
+    for other in instructions:
+        if other.address == target:
+            name = f".Laddr_{target:x}"
+            labels.setdefault(name, other.index)
+            return name
+    end = instructions[-1].address + instructions[-1].size_bytes
+    if target == end:
+        labels.setdefault(f".Laddr_{target:x}", len(instructions))
+        return f".Laddr_{target:x}"
+    raise IsaParseError(f"branch offset {ins.operands[0].value} lands at 0x{target:x}, not on an instruction",
+                        kernel=kernel, line=ins.line, text=ins.text, opcode=ins.opcode)
+
+
 def _assemble(rows: list[dict], labels: dict, kernel: str, generation: str) -> Program:
     aliases = {_label_key(name): name for name in labels}
     address = 0
@@ -300,7 +318,10 @@ def _assemble(rows: list[dict], labels: dict, kernel: str, generation: str) -> P
         address += row["size_bytes"]
     for n, ins in enumerate(instructions):
         target = ins.branch_target
-        if target is not None and target not in labels and _label_key(target) in aliases:
+        if target is None and ins.unit == "branch" and ins.encoding == "SOPP" and ins.operands \
+                and ins.operands[0].kind == "imm":
+            instructions[n] = dataclasses.replace(ins, branch_target=_offset_label(ins, instructions, labels, kernel))
+        elif target is not None and target not in labels and _label_key(target) in aliases:
             instructions[n] = dataclasses.replace(ins, branch_target=aliases[_label_key(target)])
         elif target is not None and target not in labels:
             raise IsaParseError(f"branch to unknown label {ins.branch_target!r}", kernel=kernel, line=ins.line,
