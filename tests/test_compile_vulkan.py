@@ -79,7 +79,7 @@ def _listed_code_bytes(isa_text: str) -> int:
 def test_gfx7_aco_code_is_decoded_by_the_clrxdisasm_stand_in():
     aco = one(STARTER / "image_sample.comp", "ps4")
     assert aco.mcpu == "bonaire" and aco.compiler == "aco"
-    assert "ACO's GFX6/7 machine code decoded by gcnsim's clrxdisasm stand-in" in aco.isa_source
+    assert "GFX6/7 code decoded by gcnsim's clrxdisasm stand-in" in aco.isa_source
     assert "image_sample" in aco.isa_text and "s_endpgm" in aco.isa_text
     assert _listed_code_bytes(aco.isa_text) == aco.code_bytes    # every byte of ACO's code is in the listing
     # golden: ACO's own figures differ from LLVM's (32 vs 24 SGPRs): statistics really are ACO's

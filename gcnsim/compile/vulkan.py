@@ -359,10 +359,9 @@ def _assembly(exe: dict, compiler: str, family: str, generation: str) -> tuple[s
     text = exe["representations"].get("Assembly", "")
     backend = "RADV LLVM backend" if compiler == "llvm" else "RADV ACO"
     if text.strip() and NO_ASSEMBLY not in text and "clrxdisasm not found" not in text:
-        source = f"{backend} disassembly ({family})"
-        if compiler == "aco" and generation in ("gfx6", "gfx7"):
-            source += ": ACO's GFX6/7 machine code decoded by gcnsim's clrxdisasm stand-in (gcn_decode)"
-        return _clean_assembly(text), source
+        decoded = compiler == "aco" and generation in ("gfx6", "gfx7")
+        note = "; GFX6/7 code decoded by gcnsim's clrxdisasm stand-in" if decoded else ""
+        return _clean_assembly(text), f"{backend} disassembly ({family}{note})"
     if compiler == "llvm":
         raise ToolchainError(f"RADV (LLVM backend, family {family})", "printed no disassembly")
     return "", (f"RADV LLVM backend disassembly ({family}): ACO prints no GFX6/7 disassembly here, so the ISA "
