@@ -13,7 +13,7 @@ from .. import MODEL_VERSION
 from ..emu.trace import DispatchTrace, MemoryAccess
 from ..isa.instruction import Program
 from .caches import LineCache
-from .costs import build_cost_table
+from .costs import BRANCH, OP_SALU, VALU, build_cost_table
 from .dispatcher import Dispatcher, WaveResources, static_waves_per_simd
 from .dram import build_pools
 from .l2 import L2
@@ -80,6 +80,8 @@ class Simulation(IssueLogic):
         self.costs = build_cost_table(program, spec)
         c = self.costs
         self.c_op, self.c_kind, self.c_uses, self.c_defs = c.op, c.kind, c.uses, c.defs
+        # kinds the batched loop may issue: VALU, SALU (not SMEM), branch (sequencer._valu_run)
+        self.c_runnable = tuple(k in (VALU, BRANCH) or op == OP_SALU for k, op in zip(c.kind, c.op))
         self.c_busy, self.c_flops, self.c_fetch, self.c_line = c.busy_cycles, c.flops_per_lane, c.fetch_penalty, \
             c.icache_line
         self.period = spec.issue_period_cycles
@@ -97,7 +99,6 @@ class Simulation(IssueLogic):
         self.lds_bytes = 0
         self.heap: list = []
         self.start = start_cycle
-        self._line_memo: dict[int, list[int]] = {}
         self._fresh = -(1 << 40)
         self._groups = _split_groups(trace)
         self.dispatcher = Dispatcher(spec, res, len(self._groups), start_cycle + spec.dispatch_overhead_cycles)
@@ -118,12 +119,7 @@ class Simulation(IssueLogic):
             heapq.heappush(self.heap, (t, simd.uid))
 
     def _lines(self, access: MemoryAccess) -> list[int]:
-        key = id(access)
-        lines = self._line_memo.get(key)
-        if lines is None:
-            lines = coalesce(access, self.spec.line_bytes)
-            self._line_memo[key] = lines
-        return lines
+        return coalesce(access, self.spec.line_bytes)
 
     def _fresh_lines(self, lanes: int) -> list[int]:
         """A memory op without addresses in the trace: its bytes are assumed contiguous and never cached before."""

@@ -9,21 +9,23 @@ from ..emu.trace import MemoryAccess
 
 
 def bank_cycles(access: MemoryAccess, banks: int, bank_bytes: int) -> int:
-    """Cycles the LDS needs for this access, from its real per-lane byte offsets."""
+    """Cycles the LDS needs for this access, from its real per-lane byte offsets: per group of `banks` lanes the
+    most distinct dwords on one bank, summed over the groups."""
     addresses = np.asarray(access.addresses, dtype=np.int64)
-    lanes = np.asarray(access.lanes, dtype=np.int64)
     if addresses.size == 0:
         return 1
+    group = np.asarray(access.lanes, dtype=np.int64) // banks
     dwords_per_lane = max(1, -(-access.bytes_per_lane // bank_bytes))
-    cycles = 0
-    group = lanes // banks
-    for g in np.unique(group):
-        base = addresses[group == g] // bank_bytes
-        words = (base[:, None] + np.arange(dwords_per_lane)[None, :]).ravel() if dwords_per_lane > 1 else base
-        words = np.unique(words)
-        per_bank = np.bincount(words % banks, minlength=banks)
-        cycles += int(per_bank.max())
-    return max(1, cycles)
+    words = addresses // bank_bytes
+    if dwords_per_lane > 1:
+        words = (words[:, None] + np.arange(dwords_per_lane)[None, :]).ravel()
+        group = np.repeat(group, dwords_per_lane)
+    # distinct (group, dword) pairs, then how many fall on each (group, bank)
+    pairs = np.unique(group * (1 << 40) + words)
+    per_bank = np.bincount((pairs >> 40) * banks + (pairs & ((1 << 40) - 1)) % banks)
+    per_group = per_bank.reshape(-1, banks).max(axis=1) if per_bank.size % banks == 0 else \
+        np.pad(per_bank, (0, -per_bank.size % banks)).reshape(-1, banks).max(axis=1)
+    return max(1, int(per_group.sum()))
 
 
 class LocalDataShare:

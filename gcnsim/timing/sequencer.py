@@ -142,9 +142,121 @@ class IssueLogic:
             for w in finished:
                 simd.waves.remove(w)
                 self._wave_done(w)
+        elif used and not used & ~35 and not self.listeners:     # only VALU / SALU / branch issued
+            return self._valu_run(simd, t + self.period)
         if retry or nxt <= t:
             return t + self.period
         return nxt
+
+    def _valu_run(self, simd: Simd, tau: int) -> float:
+        """Batch the SIMD's next opportunities while every due wave wants the VALU, the SALU or a branch: the
+        same arbitration as _opportunity (oldest first, one per kind, VALU busy, ALU dependencies) without the
+        event heap and the general issue path. Returns the cycle the general path must resume (a wave whose next
+        instruction is another kind is due) or the SIMD's next wake-up."""
+        period = self.period
+        waves = simd.waves
+        runnable = self.c_runnable
+        cut = INF
+        for w in waves:
+            if not runnable[w.pc]:
+                if w.ready <= tau:
+                    return tau
+                if w.ready < cut:
+                    cut = w.ready
+        uses_of = self.c_uses
+        while tau < cut:
+            used = 0
+            soonest = INF
+            valu_free = simd.valu_free
+            for w in waves:
+                r = w.ready
+                if r > tau:
+                    if r < soonest:
+                        soonest = r
+                    continue
+                k = w.kind
+                if k & used:
+                    continue
+                if k == 1 and valu_free > tau:
+                    if valu_free < soonest:
+                        soonest = valu_free
+                    continue
+                if k != 1 and w.alu_done > tau and w.alu_defs and (uses_of[w.pc] & w.alu_defs):
+                    r = self._wait(w, tau, DEPENDENCY, w.alu_done)
+                    if r < soonest:
+                        soonest = r
+                    continue
+                used |= k
+                self._light_issue(w, simd, tau, k)
+                valu_free = simd.valu_free
+                if not runnable[w.pc] and w.ready < cut:
+                    cut = w.ready
+            if used:
+                tau += period
+            else:
+                if soonest >= cut:
+                    return cut
+                tau = soonest if soonest.__class__ is int else int(soonest)
+                tau += (simd.index - tau) % period
+        return cut
+
+    def _light_issue(self, w: Wave, simd: Simd, tau: int, k: int) -> None:
+        pc = w.pc
+        period = self.period
+        if w.acct < tau:
+            self._charge_ready_wait(w, tau, k)
+        if k == 1:
+            busy = self.c_busy[pc]
+            simd.valu_free = tau + busy
+            simd.valu_owner = w
+            simd.valu_busy += busy
+            flops = self.c_flops[pc]
+            if flops:
+                self.flops += flops * w.execs[w.pos]
+            w.alu_done = tau + busy
+            w.alu_defs = self.c_defs[pc]
+        elif k == 2:
+            simd.cu.salu_issued += 1
+            w.alu_done = tau + period
+            w.alu_defs = self.c_defs[pc]
+        self.issues[pc] += 1
+        base = pc * WAVE_CATEGORIES
+        cells = self.inst_cycles
+        cells[base] += period
+        ready = tau + period
+        penalty = self.c_fetch[pc]
+        line = self.c_line[pc]
+        if line != w.line:
+            delay = simd.cu.icache.fetch_delay(line)
+            if line != w.line + 1 and delay:
+                penalty += delay
+                self.timeline.add(ready, ready + delay, FETCH)
+            w.line = line
+        if penalty:
+            end = ready + penalty
+            end += (simd.index - end) % period
+            cells[base + FETCH] += end - ready
+            ready = end
+        w.acct = ready
+        w.reason = CONFLICT
+        w.ready = ready
+        pos = w.pos + 1
+        w.pos = pos
+        w.pc = w.pcs[pos]
+        w.kind = self.c_kind[w.pc]
+
+    def _charge_ready_wait(self, w: Wave, tau: int, k: int) -> None:
+        """Before a batched issue at tau: charge the wave's wait as the general path would have, i.e. a VALU
+        wave's wait for its own multi-cycle op as issued, a wait that ended at w.ready to its reason, the rest
+        as issue conflict."""
+        if w.acct >= tau:
+            return
+        if k == 1 and w.reason == CONFLICT and w.alu_done > w.acct:
+            w.reason = ISSUED
+            self._charge(w, min(w.alu_done, tau), CONFLICT)
+        elif w.reason != CONFLICT and w.ready > w.acct:
+            self._charge(w, min(w.ready, tau), CONFLICT)
+        self._charge(w, tau, ISSUED)
 
     def _blocked(self, w, simd, cu, pc, k, op, t):
         """0 if a non-VALU wave may issue now, else the cycle to look again (having charged the reason)."""

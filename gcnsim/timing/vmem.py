@@ -15,16 +15,19 @@ from .l2 import L2
 
 
 def coalesce(access: MemoryAccess, line_bytes: int) -> list[int]:
-    """The distinct lines (address // line_bytes) the active lanes touch, in ascending order."""
-    addresses = np.asarray(access.addresses, dtype=np.uint64)
+    """The distinct lines (address // line_bytes) the active lanes touch, in ascending order. (A set over the
+    lanes' first and last byte: cheaper than numpy's unique for 64 lanes.)"""
+    addresses = access.addresses
     if addresses.size == 0:
         return []
-    shift = np.uint64(line_bytes.bit_length() - 1)
-    first = addresses >> shift
-    last = (addresses + np.uint64(max(1, access.bytes_per_lane) - 1)) >> shift
-    if np.array_equal(first, last):
-        return np.unique(first).tolist()
-    return np.unique(np.concatenate((first, last))).tolist()
+    shift = line_bytes.bit_length() - 1
+    if addresses.dtype != np.uint64:
+        addresses = addresses.astype(np.uint64)
+    lines = set((addresses >> np.uint64(shift)).tolist())
+    span = max(1, access.bytes_per_lane) - 1
+    if span:
+        lines.update(((addresses + np.uint64(span)) >> np.uint64(shift)).tolist())
+    return sorted(lines)
 
 
 class VectorMemory:
