@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import inspect
 import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -318,8 +318,10 @@ def _world_ao(heights, p, normal):
 def gbuffer(size: str) -> dict[str, np.ndarray]:
     """The G-buffer of `size`, cached on disk (the ray cast takes seconds at 1080p)."""
     cfg = SIZES[size]
-    key = hashlib.sha256(repr((cfg["sectors"], cfg["screen"], TIME_OF_DAY_H, _camera(cfg["sectors"])[2],
-                               Path(__file__).read_text())).encode()).hexdigest()[:16]
+    # keyed by the scene code itself, so unrelated edits of this module keep the cache
+    code = "".join(inspect.getsource(f) for f in (town, sun_direction, _camera, _height_at, _march_heightfield,
+                                                  _gbuffer, _surface_normal, _world_ao))
+    key = hashlib.sha256(repr((cfg["sectors"], cfg["screen"], TIME_OF_DAY_H, code)).encode()).hexdigest()[:16]
     path = cache_dir() / "gi" / f"gbuffer-{size}-{key}.npz"
     if path.is_file():
         with np.load(path) as data:

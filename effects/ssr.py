@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import inspect
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -146,7 +146,11 @@ def _materials(p: np.ndarray, normal: np.ndarray, material: np.ndarray):
 def render_alley(width: int, height: int, fov_y_deg: float) -> dict[str, np.ndarray]:
     """The alley at width x height, cached on disk (gcnsim.paths.cache_dir()/ssr, keyed by this module's text):
     the numpy ray cast takes seconds at 1080p."""
-    key = hashlib.sha256(repr((width, height, fov_y_deg)).encode() + Path(__file__).read_bytes()).hexdigest()
+    # keyed by the scene code and data, so unrelated edits of this module keep the cache
+    code = "".join(inspect.getsource(f) for f in (_wall_height, _intersect, _value_noise, _materials, _render_alley))
+    scene_data = repr((BOXES, FACADES.tolist(), SUN_DIR.tolist(), CAMERA_POS_M.tolist(), CAMERA_PITCH_DEG,
+                       ALLEY_HALF_WIDTH_M, BACK_WALL_Z_M, BACK_WALL_HEIGHT_M, SKY_Z))
+    key = hashlib.sha256(repr((width, height, fov_y_deg, scene_data, code)).encode()).hexdigest()
     path = cache_dir() / "ssr" / f"alley-{width}x{height}-{key[:16]}.npz"
     if path.is_file():
         with np.load(path) as data:
