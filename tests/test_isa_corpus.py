@@ -95,8 +95,7 @@ def test_corpus_radv_kernel(source: Path, target: str):
     for kernel in kernels:
         program = program_from_kernel(kernel)
         for ins in program.instructions:
-            if "encoding_dwords" in ins.modifiers:
-                assert ins.modifiers["encoding_dwords"] * 4 == ins.size_bytes, ins.text
+            assert "table_size_bytes" not in ins.modifiers, ins.text     # the table agrees with the encoding
         if "ACO disassembly" in kernel.isa_source:
             assert sum(ins.size_bytes for ins in program.instructions) == kernel.code_bytes
             assert liveness(program).peak_vgprs <= kernel.vgprs     # RADV reports the allocated (granule) count

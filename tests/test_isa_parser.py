@@ -168,6 +168,7 @@ BB5:
 def test_aco_syntax_labels_and_encodings():
     p = parse_program(ACO_TEXT, kernel="main", generation="gfx8")
     assert [i.modifiers["encoding_dwords"] * 4 for i in p.instructions] == [i.size_bytes for i in p.instructions]
+    assert not any("table_size_bytes" in i.modifiers for i in p.instructions)
     assert p.labels["BB5"] == 9 and p.instructions[5].branch_target == "BB5"
     assert [(b.label, b.successors) for b in p.blocks] == [("main", (1,)), ("BB1", (3, 2)), ("BB4", (1,)),
                                                            ("BB5", ())]
@@ -319,3 +320,38 @@ def test_numeric_branch_offsets_become_labels():
     assert [b.successors for b in p.blocks] == [(2, 1), (0,), ()]
     with pytest.raises(IsaParseError, match="not on an instruction"):
         parse_program("k:\n\ts_branch 7\n\ts_endpgm\n", kernel="k", generation="gfx8")
+
+
+LOOP_CL = """__kernel void k(__global float* y, __global const float* x, int n) {
+  int i = get_global_id(0); float acc = 0.0f;
+  for (int j = 0; j < n; ++j) { if (x[j] > 0.0f) acc += sqrt(x[j]) * 1.5f; }
+  y[i] = acc;
+}
+"""
+
+
+@pytest.mark.toolchain
+@pytest.mark.skipif(shutil.which("clang-16") is None or shutil.which("llvm-objdump-16") is None,
+                    reason="clang-16 / llvm-objdump-16 not installed")
+@pytest.mark.parametrize("mcpu", ["fiji", "gfx900"])   # llvm-objdump-16 cannot disassemble GFX6/7
+def test_objdump_disassembly_parses_like_the_assembly(mcpu, tmp_path):
+    """clang -S text and llvm-objdump -d of the same code give the same instructions, sizes and CFG
+    (the disassembly writes branch targets as offsets and pads the function with s_nop)."""
+    src = tmp_path / "k.cl"
+    src.write_text(LOOP_CL)
+    base = ["clang-16", "-x", "cl", "-cl-std=CL1.2", "-target", "amdgcn--", f"-mcpu={mcpu}", "-O3",
+            "-Xclang", "-finclude-default-header"]
+    subprocess.run(base + ["-S", "-o", str(tmp_path / "k.s"), str(src)], check=True, capture_output=True)
+    subprocess.run(base + ["-c", "-o", str(tmp_path / "k.o"), str(src)], check=True, capture_output=True)
+    dis = subprocess.run(["llvm-objdump-16", "-d", f"--mcpu={mcpu}", str(tmp_path / "k.o")], check=True,
+                         capture_output=True, text=True).stdout
+    a = parse_program((tmp_path / "k.s").read_text(), kernel="k", generation=mcpu)
+    b = parse_program(dis, kernel="k", generation=mcpu)
+    key = [(i.opcode, i.size_bytes, i.defs, i.uses) for i in a.instructions]
+    assert key == [(i.opcode, i.size_bytes, i.defs, i.uses) for i in b.instructions]
+    assert [(blk.start, blk.successors) for blk in a.blocks] == [(blk.start, blk.successors) for blk in b.blocks]
+    # relocated literals (calls, constant tables) print as their addend in an unlinked object: the encoding
+    # words still give the size; everywhere else the table agrees with them
+    assert [i.address for i in a.instructions] == [i.address for i in b.instructions]
+    relocated = {i.index for i in a.instructions if any(op.kind == "literal" and op.name for op in i.operands)}
+    assert all(i.index in relocated for i in b.instructions if "table_size_bytes" in i.modifiers)

@@ -18,7 +18,9 @@ from gcnsim.isa.optable import GENERATIONS, OpInfo, load_table
 
 _LABEL = re.compile(r"^\s*([A-Za-z_.$][\w.$]*):(?!\S)(.*)$")
 _OPCODE = re.compile(r"^[a-z][a-z0-9_]*$")
-_HEX_WORDS = re.compile(r"^\s*(?:[0-9A-Fa-f]{8}\s*)+$")
+_HEX_WORDS = re.compile(r"^\s*(?:[0-9A-Fa-f]{12}:)?((?:\s*[0-9A-Fa-f]{8})+)\s*(?:<[^>]*>)?\s*$")
+_OBJDUMP_SKIP = re.compile(r"^(?:\S+:\s+file format |Disassembly of section )")
+_OBJDUMP_SYMBOL = re.compile(r"^[0-9a-fA-F]+ <([^>]+)>:\s*$")
 _FILE = re.compile(r'^\.file\s+(\d+)\s+"([^"]*)"(?:\s+"([^"]*)")?')
 _LOC = re.compile(r"^\.loc\s+(\d+)\s+(\d+)")
 _WAITCNT = re.compile(r"^(vmcnt|expcnt|lgkmcnt)(?:_sat)?\((\d+)\)$")
@@ -215,15 +217,26 @@ def _instruction(opcode: str, args: str, comment: str, line_no: int, raw: str, s
     mods["implicit_uses"] = info.implicit_uses
     mods["special_defs"] = tuple(dict.fromkeys(_specials(written) + info.implicit_defs))
     mods["special_uses"] = tuple(dict.fromkeys(_specials(read) + info.implicit_uses))
-    if _HEX_WORDS.match(comment):
-        mods["encoding_dwords"] = len(comment.split())
+    size = _size_bytes(info, encoding, operands, st.generation)
+    words = _HEX_WORDS.match(comment)
+    if words:   # the encoding words are the truth (an unlinked object shows a relocated literal as its addend)
+        mods["encoding_dwords"] = len(words.group(1).split())
+        if mods["encoding_dwords"] * 4 != size:
+            mods["table_size_bytes"] = size
+            size = mods["encoding_dwords"] * 4
     target = next((op.name for op in operands if op.kind == "label"), None) if info.unit == "branch" else None
     return dict(line=line_no, text=raw.strip(), opcode=opcode, encoding=encoding, unit=unit, operands=operands,
                 defs=_registers(written), uses=_registers(read), modifiers=mods, branch_target=target,
-                size_bytes=_size_bytes(info, encoding, operands, st.generation), source_line=st.source_line)
+                size_bytes=size, source_line=st.source_line)
 
 
 def _parse_line(raw: str, line_no: int, st: _State, rows: list, labels: dict) -> None:
+    if _OBJDUMP_SKIP.match(raw):                      # llvm-objdump -d headers
+        return
+    symbol = _OBJDUMP_SYMBOL.match(raw)
+    if symbol:
+        labels[symbol.group(1)] = len(rows)
+        return
     code, comment = _split_comment(raw)
     m = _LABEL.match(code)
     if m:
@@ -250,6 +263,15 @@ def kernel_region(text: str, kernel: str) -> tuple[int, int]:
     """(first, last) 0-based line range of `kernel` in a multi-function `clang -S` file; the whole text when the
     file holds one function only (or none is labelled, as in ACO's disassembly)."""
     lines = text.splitlines()
+    symbols = [(i, m.group(1)) for i, ln in enumerate(lines) if (m := _OBJDUMP_SYMBOL.match(ln))]
+    if symbols:                                        # llvm-objdump -d: one `<name>:` line per function
+        for n, (i, name) in enumerate(symbols):
+            if name == kernel:
+                return i, symbols[n + 1][0] if n + 1 < len(symbols) else len(lines)
+        if len(symbols) > 1:
+            raise BadInput(f"kernel {kernel!r} is not in this disassembly; it holds "
+                           f"{', '.join(name for _, name in symbols)}")
+        return 0, len(lines)
     functions = [m.group(1) for m in re.finditer(r"^\s*\.type\s+([\w.$]+)\s*,\s*@function", text, re.M)]
     start = next((i for i, ln in enumerate(lines) if re.match(rf"^\s*{re.escape(kernel)}:", ln)), None)
     if start is None:
@@ -283,7 +305,18 @@ def parse_program(text: str, *, kernel: str, generation: str) -> Program:
         except (ValueError, IndexError, KeyError, OverflowError) as exc:
             raise IsaParseError(f"malformed line ({exc})", kernel=kernel, line=line_no + 1,
                                 text=lines[line_no]) from None
+    _drop_padding(rows, labels)
     return _assemble(rows, labels, kernel, gen)
+
+
+def _drop_padding(rows: list[dict], labels: dict) -> None:
+    """An object's disassembly pads a function to its alignment with s_nop/s_code_end after the final s_endpgm;
+    that is not kernel code (LLVM's and RADV's code sizes exclude it)."""
+    last_end = max((i for i, r in enumerate(rows) if r["unit"] == "endpgm"), default=None)
+    if last_end is None or any(idx > last_end for idx in labels.values()):
+        return
+    if all(r["opcode"] in ("s_nop", "s_code_end") for r in rows[last_end + 1:]):
+        del rows[last_end + 1:]
 
 
 def _label_key(name: str) -> str:
