@@ -4,7 +4,6 @@ decode(assemble(text)) re-assembles to the same machine words, for hypothesis-ch
 instruction ACO emits for the starter shaders on GFX6 and GFX7."""
 from __future__ import annotations
 
-import re
 import subprocess
 import sys
 
@@ -15,11 +14,11 @@ from hypothesis import strategies as st
 from gcnsim.compile.gcn_decode import DecodeError, decode
 from gcnsim.compile.gcn_decode import generate
 from gcnsim.compile.gcn_decode.clrx import listing
+from gcnsim.compile.gcn_decode.verify import listing_round_trips
 from gcnsim.paths import SHADERS_DIR
 
 pytestmark = pytest.mark.toolchain
 MCPU = {"gfx6": "tahiti", "gfx7": "bonaire"}
-WAITCNT_FIELDS = 0xFFFF0F7F   # GFX6/7 s_waitcnt uses vmcnt[3:0] expcnt[6:4] lgkmcnt[11:8]; ACO sets the rest
 
 
 def assemble(lines: list[str], generation: str) -> dict[int, list[int]]:
@@ -152,37 +151,8 @@ def test_acos_own_code_for_starter_shaders_round_trips(target, generation):
     for name in ("raymarch.comp", "lds_reduce_256.comp", "sampler_per_texture.comp", "vgpr_live_16.comp"):
         kernel = compile_vulkan(SHADERS_DIR / "starter" / name, target)[0]
         assert "clrxdisasm stand-in" in kernel.isa_source
-        body, printed = _listing_with_numeric_branches(kernel.isa_text)
-        reassembled = subprocess.run(["llvm-mc-16", "-arch=amdgcn", f"-mcpu={MCPU[generation]}", "-show-encoding"],
-                                     input="\n".join(body) + "\n", capture_output=True, text=True, check=True).stdout
-        got = []
-        for enc in re.findall(r"encoding: \[([^\]]*)\]", reassembled):
-            b = [int(x, 16) for x in enc.split(",")]
-            got += [int.from_bytes(bytes(b[k:k + 4]), "little") for k in range(0, len(b), 4)]
-        mask = lambda ws: [w & WAITCNT_FIELDS if (w >> 16) == 0xBF8C else w for w in ws]   # noqa: E731
-        assert mask(got) == mask(printed), name
-
-
-def _listing_with_numeric_branches(isa_text: str) -> tuple[list[str], list[int]]:
-    """Instruction texts and the machine words ACO printed next to them; branch labels become the numeric
-    SOPP offsets (llvm-mc -show-encoding leaves label fixups unresolved)."""
-    rows, labels, offset = [], {}, 0
-    for line in isa_text.splitlines():
-        text, _, hexwords = line.partition(";")
-        if re.fullmatch(r"(\s*[0-9a-f]{8})+\s*", hexwords):
-            words = [int(w, 16) for w in hexwords.split()]
-            rows.append((text.strip(), words, offset))
-            offset += 4 * len(words)
-        elif text.strip().endswith(":"):
-            labels[text.strip()[:-1]] = offset
-    body, printed = [], []
-    for text, words, at in rows:
-        name, _, target = text.partition(" ")
-        if name == "s_branch" or name.startswith("s_cbranch"):
-            text = f"{name} {(labels[target.strip()] - at - 4) // 4 & 0xFFFF}"
-        body.append(text)
-        printed += words
-    return body, printed
+        same, count = listing_round_trips(kernel.isa_text, generation)
+        assert same and count > 20, name
 
 
 def test_clrxdisasm_stand_in_protocol(tmp_path):
@@ -209,6 +179,5 @@ def test_undecodable_and_unsupported_chips_are_errors():
 
 @pytest.mark.parametrize("generation", ["gfx6", "gfx7"])
 def test_tables_are_what_the_generator_produces(generation):
-    pytest.importorskip("gcnsim.isa.optable")
-    fresh = generate.render(generate.build(generation, generate.candidates_from_isa_table(generation)))
+    fresh = generate.render(generate.build(generation, generate.stored_candidates(generation)))
     assert fresh == (generate.HERE / f"{generation}.json").read_text(), "rerun python -m gcnsim.compile.gcn_decode.generate"

@@ -5,7 +5,8 @@
 For every candidate mnemonic we write operand templates of different register widths; `llvm-mc-16 -mcpu=tahiti`
 (GFX6) or `-mcpu=bonaire` (GFX7) assembles the ones that are valid and prints their encoding. From the encoding we
 read the format and opcode number, from the accepted template the operand widths and kinds. Candidate names come
-from the ISA parser's opcode table (a development-time input only: the decoder never imports gcnsim.isa).
+from the ISA parser's opcode table (a development-time input only: the decoder never imports gcnsim.isa) and
+from the stored tables themselves, so a regeneration never loses an opcode.
 LLVM can assemble GFX6/7 but not disassemble them, which is why gcnsim needs this decoder at all.
 """
 from __future__ import annotations
@@ -129,10 +130,10 @@ def assemble_all(lines: list[str], mcpu: str) -> dict[int, tuple[str, list[int]]
 
 def build(generation: str, candidates: list[tuple[str, str]]) -> list[dict]:
     lines, owners = [], []
-    for name, encoding in candidates:
+    for name, encoding in dict.fromkeys(candidates):
         for t in _templates(name, encoding):
             lines.append(t)
-            owners.append(name)
+            owners.append((name, encoding))
     accepted = assemble_all(lines, MCPU[generation])
     table: dict[tuple[str, int], dict] = {}
     for index in sorted(accepted):
@@ -147,7 +148,7 @@ def build(generation: str, candidates: list[tuple[str, str]]) -> list[dict]:
         if operands is None:
             continue
         table[key] = {"format": fmt, "opcode": key[1], "name": mnemonic, "template": rest.strip(),
-                      "words": len(words), "operands": operands}
+                      "words": len(words), "operands": operands, "candidate": list(owners[index])}
     return sorted(table.values(), key=lambda e: (e["format"], e["opcode"]))
 
 
@@ -197,9 +198,15 @@ def render(entries: list[dict]) -> str:
     return "[\n" + ",\n".join(json.dumps(e, sort_keys=True) for e in entries) + "\n]\n"
 
 
+def stored_candidates(generation: str) -> list[tuple[str, str]]:
+    """The candidates behind the stored table: rebuilding from them must reproduce it (tests)."""
+    entries = json.loads((HERE / f"{generation}.json").read_text())
+    return [tuple(e["candidate"]) for e in entries]
+
+
 def main() -> None:
     for generation in MCPU:
-        entries = build(generation, candidates_from_isa_table(generation))
+        entries = build(generation, candidates_from_isa_table(generation) + stored_candidates(generation))
         (HERE / f"{generation}.json").write_text(render(entries))
         print(f"{generation}: {len(entries)} opcodes")
 
