@@ -122,3 +122,12 @@ def test_listing_figures():
     assert sum(i.size_bytes for i in program.instructions) == 124
     text = render_listing(program, live)
     assert text.count("<- peak VGPRs") == 3 and text.count("<- peak SGPRs") == 1
+
+
+def test_listing_names_the_allocation_slack():
+    program = parse_program(SCALE_ISA, kernel="scale", generation="gfx7")
+    live = liveness(program)
+    assert "; the compiler uses 4 VGPRs: the peak fills them" in render_listing(program, live, compiler_vgprs=4)
+    slack = render_listing(program, live, compiler_vgprs=6).splitlines()[2]
+    assert slack.startswith("; the compiler uses 6 VGPRs, 2 more than are ever live at once")
+    assert render_listing(program, live) == EXPECTED

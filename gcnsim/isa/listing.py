@@ -11,6 +11,16 @@ from gcnsim.isa.sgprs import sgpr_breakdown
 BAR_CHARS = 32
 
 
+def _compiler_note(live: Liveness, vgprs: int | None) -> list[str]:
+    if vgprs is None:
+        return []
+    gap = vgprs - live.peak_vgprs
+    if gap <= 0:
+        return [f"; the compiler uses {vgprs} VGPRs: the peak fills them"]
+    return [f"; the compiler uses {vgprs} VGPRs, {gap} more than are ever live at once (allocation slack: "
+            f"tuples need contiguous registers, and the allocator does not pack below its occupancy target)"]
+
+
 def _header(program: Program, live: Liveness) -> list[str]:
     code_bytes = sum(ins.size_bytes for ins in program.instructions)
     vline = f" ({live.peak_vgpr_source_line})" if live.peak_vgpr_source_line else ""
@@ -33,12 +43,14 @@ def _bar(count: int, scale: int) -> str:
     return "|" + "#" * filled + " " * (BAR_CHARS - filled) + "|"
 
 
-def render_listing(program: Program, liveness: Liveness) -> str:
-    """The listing as text, one line per instruction plus block labels; peaks marked '<- peak'."""
+def render_listing(program: Program, liveness: Liveness, *, compiler_vgprs: int | None = None) -> str:
+    """The listing as text, one line per instruction plus block labels; peaks marked '<- peak'.
+    compiler_vgprs: the compiler's own VGPR count (CompiledKernel.vgprs), to show the allocation slack."""
     scale = max(1, math.ceil(liveness.peak_vgprs / BAR_CHARS))
     block_label = {blk.start: blk.label for blk in program.blocks if blk.label}
     width = max((len(ins.text) for ins in program.instructions), default=0)
     lines = _header(program, liveness)
+    lines[2:2] = _compiler_note(liveness, compiler_vgprs)
     last_source = None
     for ins in program.instructions:
         if ins.index in block_label:
