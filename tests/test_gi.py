@@ -92,3 +92,19 @@ def test_outputs_and_bad_combinations(runs):
         runner.plan_for("gi", "load+dx9-samplers", "small")
     with pytest.raises(BadInput, match="alternatives"):
         runner.plan_for("gi", "basis4+basis6", "small")
+
+
+def test_gcn_registers_show_the_sampler_lessons():
+    """Real compilers (clang-16 for OpenCL, RADV ACO for the GLSL twin): a DX9-style sampler per fetch costs
+    SGPRs; Load instead of Sample frees SGPRs (no sampler descriptor); both emit MIMG instructions."""
+    from gcnsim.compile import compile_source
+    from gcnsim.paths import SHADERS_DIR
+    figures = {}
+    for source in ("gi/gi.cl", "gi/gi_runtime.comp"):
+        for name, defines in (("shared", {}), ("dx9", {"DX9_SAMPLERS": 1}), ("load", {"FETCH_LOAD": 1})):
+            (kernel,) = compile_source(SHADERS_DIR / source, "ps4", kernel="gi_runtime", defines=defines)
+            figures[source, name] = kernel
+        shared, dx9, load = (figures[source, n] for n in ("shared", "dx9", "load"))
+        assert dx9.sgprs > shared.sgprs > load.sgprs, (source, dx9.sgprs, shared.sgprs, load.sgprs)
+        assert "image_sample" in shared.isa_text and "image_sample" not in load.isa_text
+        assert "image_load" in load.isa_text

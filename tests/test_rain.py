@@ -78,3 +78,12 @@ def test_state_is_carried_and_deterministic(runs):
     fall = start[both, 1] - end[both, 1]
     assert np.median(fall) > 6.0 * frames * rain.DT_S                # fell ~7 m/s for every frame
     assert runs["nocull"].outputs[0].stat().st_size > 20_000
+
+
+def test_kernels_compile_for_gcn_with_image_loads():
+    from gcnsim.compile import compile_source
+    from gcnsim.paths import SHADERS_DIR
+    kernels = {k.name: k for k in compile_source(SHADERS_DIR / rain.SOURCE, "ps4", defines={"CULL": 1})}
+    assert set(kernels) == {"rain_spawn", "rain_update", "rain_expand"}
+    assert "image_load" in kernels["rain_update"].isa_text            # depth buffer and rain map are images
+    assert all(k.scratch_bytes == 0 for k in kernels.values())

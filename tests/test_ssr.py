@@ -93,3 +93,17 @@ def test_images_and_bad_variants(runs):
         runner.plan_for("ssr", "hiz+linear", "small")
     with pytest.raises(BadInput, match="unknown variant"):
         runner.plan_for("ssr", "hi-z", "small")
+
+
+def test_gcn_registers_show_the_talks_ssr_lessons():
+    """clang-16 for bonaire (ps4): the Hi-Z march needs more VGPRs than the simple loop; the fused kernel holds its
+    mask in 64 bytes of LDS; the image reads are MIMG loads."""
+    from gcnsim.compile import compile_source
+    from gcnsim.paths import SHADERS_DIR
+    source = SHADERS_DIR / ssr.SOURCE
+    (linear,) = compile_source(source, "ps4", kernel="ssr_raymarch")
+    (hiz,) = compile_source(source, "ps4", kernel="ssr_raymarch", defines={"HIZ": 1})
+    (fused,) = compile_source(source, "ps4", kernel="ssr_mask_raymarch")
+    assert hiz.vgprs > linear.vgprs
+    assert fused.lds_bytes == 64 and linear.lds_bytes == 0
+    assert "image_load" in linear.isa_text
