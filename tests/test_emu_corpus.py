@@ -16,8 +16,6 @@ from gcnsim.paths import SHADERS_DIR
 pytestmark = [pytest.mark.toolchain, pytest.mark.pocl]
 TARGETS = ("ps4", "hd7970", "r9-nano")
 LAUNCHES = sorted(p for p in (SHADERS_DIR / "launches").glob("*.toml") if "source" in tomllib.loads(p.read_text()))
-KNOWN_KERNEL_BUGS = {"ssr:mask": "ssr_mask writes its tile mask one row past the buffer at the image edge "
-                                 "(PoCL writes there silently; the emulator reports the fault)"}
 
 
 def _check(source, launch, target, defines=None, include_dirs=(), **tolerance):
@@ -51,8 +49,6 @@ def test_effect_passes_match_pocl(target):
     failures = []
     for name in _effect_names():
         for spec, launch in pass_launches(name, "default", "small"):
-            if f"{name}:{spec.name}" in KNOWN_KERNEL_BUGS:
-                continue
             tol = spec.tolerance
             try:
                 _check(source_path(spec), launch, target, defines=dict(spec.defines), include_dirs=INCLUDE_DIRS,

@@ -175,17 +175,20 @@ def run_batch(run, st: WaveState, env: BatchEnv, max_instructions: int) -> int:
     executed = np.zeros(st.waves, dtype=np.int64)
     compiled = run.compiled
     recorder = env.recorder
+    parked = np.int64(count + 1)               # sort key of waves that cannot run now
+    steps = 0
     while True:
-        live = ~st.done
-        if not live.any():
-            return int(executed.sum())
-        runnable = live & ~barrier_pc[st.pc]
-        if not runnable.any():
-            runnable = live                        # every live wave waits at a barrier: release (lowest PC first)
-        p = int(st.pc[runnable].min())
+        # lowest PC among live waves not waiting at a barrier; if all wait, release them (lowest PC first)
+        key = np.where(st.done | barrier_pc[np.minimum(st.pc, count)], parked, st.pc)
+        p = int(key.min())
+        if p == parked:
+            if st.done.all():
+                return int(executed.sum())
+            key = np.where(st.done, parked, st.pc)
+            p = int(key.min())
         if p >= count:
             raise KernelFailure(f"kernel {program.kernel}: a wave ran past the last instruction (no s_endpgm)")
-        active = runnable & (st.pc == p)
+        active = key == p
         ci = compiled[p]
         if ci is None:
             ci = compiled[p] = _prepare(run, env, program.instructions[p])
@@ -193,13 +196,14 @@ def run_batch(run, st: WaveState, env: BatchEnv, max_instructions: int) -> int:
         st.begin(active)
         if recorder is not None:
             recorder.step(p, active, st)
+            if barrier_pc[p]:
+                recorder.note_barrier(np.flatnonzero(active))
         st.next_pc[active] = p + 1
-        if barrier_pc[p] and recorder is not None:
-            recorder.note_barrier(np.flatnonzero(active))
         ci.run(st, ci)
         st.pc[active] = st.next_pc[active]
-        executed[active] += 1
-        if executed[active].max() > max_instructions:
+        executed += active
+        steps += 1
+        if steps % 256 == 0 and executed.max() > max_instructions:
             _runaway(program, env, st, executed, p, max_instructions)
 
 
