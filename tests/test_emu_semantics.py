@@ -275,3 +275,29 @@ def test_float_ops_match_numpy(a, b, op):
     expected = np.where(np.abs(expected) < np.finfo(np.float32).tiny, np.float32(0), expected)  # flush mode
     got = as_f32(s.vgpr[2][0])
     assert ulp_distance(np.where(got == 0, np.float32(0), got), expected.astype(np.float32)).max() == 0
+
+
+WAVE_U32S = st.lists(st.integers(0, 0xFFFFFFFF), min_size=8, max_size=8).map(lambda v: np.array(v, dtype=np.uint32))
+_SALU_OPS = {
+    "s_add_u32 s2, s0, s1": (lambda a, b: a + b, lambda a, b: (a.astype(np.uint64) + b) >> np.uint64(32)),
+    "s_sub_u32 s2, s0, s1": (lambda a, b: a - b, lambda a, b: a < b),
+    "s_mul_i32 s2, s0, s1": (lambda a, b: a * b, None),
+    "s_lshl_b32 s2, s0, s1": (lambda a, b: a << (b & 31), lambda a, b: (a << (b & 31)) != 0),
+    "s_ashr_i32 s2, s0, s1": (lambda a, b: (a.view(np.int32) >> (b & 31).astype(np.int32)).view(np.uint32), None),
+    "s_min_i32 s2, s0, s1": (lambda a, b: np.minimum(a.view(np.int32), b.view(np.int32)).view(np.uint32),
+                             lambda a, b: a.view(np.int32) < b.view(np.int32)),
+    "s_andn2_b32 s2, s0, s1": (lambda a, b: a & ~b, lambda a, b: (a & ~b) != 0),
+    "s_bfe_i32 s2, s0, 0x80004": (lambda a, b: ((a >> 4) & 0xFF).astype(np.uint8).view(np.int8).astype(np.int32)
+                                  .view(np.uint32), None),
+}
+
+
+@settings(max_examples=15, deadline=None)
+@given(a=WAVE_U32S, b=WAVE_U32S, op=st.sampled_from(sorted(_SALU_OPS)))
+def test_scalar_ops_match_numpy_per_wave(a, b, op):
+    s = run_snippet(op, waves=8, sgprs={0: a, 1: b})
+    value, scc = _SALU_OPS[op]
+    with np.errstate(over="ignore"):
+        assert np.array_equal(s.sgpr[2], np.asarray(value(a, b)).astype(np.uint32))
+        if scc is not None:
+            assert np.array_equal(s.scc, np.asarray(scc(a, b)).astype(np.uint32))
