@@ -152,6 +152,17 @@ def test_glsl_syntax_error_is_exit_2_with_glslangs_file_line(tmp_path, run_cli):
     assert code == 2 and "bad.comp:3:" in err and "Traceback" not in err
 
 
+def test_hlsl_syntax_error_and_plain_glsl_suffix(tmp_path):
+    bad = tmp_path / "bad.hlsl"
+    bad.write_text("[numthreads(64, 1, 1)]\nvoid CSMain(uint3 id : SV_DispatchThreadID)\n{\n  float x = ;\n}\n")
+    with pytest.raises(BadInput, match=r"bad\.hlsl:4:"):
+        compile_vulkan(bad, "r9-nano")
+    plain = tmp_path / "plain.glsl"
+    plain.write_text("#version 450\nlayout(local_size_x = 32) in;\nvoid main() {}\n")
+    k = one(plain, "r9-nano")
+    assert k.name == "plain" and k.reqd_work_group_size == (32, 1, 1) and "s_endpgm" in k.isa_text
+
+
 def test_defines_and_include_dirs_reach_glslang(tmp_path):
     (tmp_path / "inc").mkdir()
     (tmp_path / "inc" / "body.inc").write_text("layout(local_size_x = GROUP) in;\nvoid main() {}\n")

@@ -133,7 +133,22 @@ def test_decoded_text_reassembles_to_the_same_words(generation, lines):
     _round_trip(lines, generation)
 
 
-def test_flat_on_gfx7():
+SPECIAL_FORMS = ["tbuffer_load_format_x v4, v6, s[8:11], dfmt:4, nfmt:7, 0 offen offset:12",
+                 "tbuffer_store_format_xyzw v[4:7], off, s[8:11], dfmt:14, nfmt:4, s3 glc",
+                 "v_readlane_b32 s4, v6, s8", "s_getreg_b32 s5, hwreg(5, 1, 2)", "s_setreg_b32 hwreg(1, 4, 4), s3",
+                 "s_setreg_imm32_b32 hwreg(1, 0, 4), 0x3", "buffer_atomic_add v4, v6, s[8:11], 0 offen glc",
+                 "buffer_load_dword v1, v[2:3], s[8:11], 0 addr64", "image_store v[0:3], v[4:5], s[8:15] dmask:0xf unorm",
+                 "image_atomic_add v4, v[6:7], s[8:15] dmask:0x1 unorm glc", "ds_read_b64 v[2:3], v1 offset:512",
+                 "ds_write2_b32 v1, v2, v3 offset0:4 offset1:8 gds", "v_madmk_f32 v1, v2, 0x40490fdb, v3",
+                 "v_cvt_f64_f32_e32 v[4:5], v6", "v_fma_f64 v[0:1], -v[2:3], |v[4:5]|, v[6:7]"]
+
+
+@pytest.mark.parametrize("generation", ["gfx6", "gfx7"])
+def test_special_forms_round_trip(generation):
+    _round_trip(SPECIAL_FORMS, generation)
+
+
+def test_flat_and_literal_smrd_offsets_on_gfx7():
     _round_trip(["flat_load_dword v4, v[6:7] glc", "flat_store_dwordx4 v[6:7], v[8:11] slc",
                  "flat_atomic_add v4, v[6:7], v8 glc", "s_load_dword s4, s[2:3], 0x1234"], "gfx7")
 

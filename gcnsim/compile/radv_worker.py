@@ -19,8 +19,13 @@ import sys
 _HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
 
-import vulkan as vk  # noqa: E402
-from vulkan import _vulkan as _vkapi  # noqa: E402
+try:
+    import vulkan as vk  # noqa: E402
+    from vulkan import _vulkan as _vkapi  # noqa: E402
+except (ImportError, OSError) as _missing:   # OSError: the binding found no libvulkan.so.1
+    print(json.dumps({"error": f"python Vulkan binding unusable ({_missing}): install the PyPI package vulkan "
+                               f"into the venv and the Debian packages libvulkan1 mesa-vulkan-drivers"}))
+    sys.exit(4)
 
 EXT_EXEC_PROPS = "VK_KHR_pipeline_executable_properties"
 

@@ -35,7 +35,7 @@ def _scalar(name: str) -> list[str]:
     out += d1
     out += [f"{d}, {a}" for d in d1 for a in srcs]
     out += [f"{d}, {a}, {b}" for d in d1 for a in srcs for b in ["s8", "s[8:9]"]]
-    out += [f"{d}, 0x1234" for d in d1]
+    out += [f"{d}, 0x1234" for d in d1] + ["hwreg(1, 0, 4), 0x3", "hwreg(1, 0, 4), s4"]
     out += [f"{S[w]}, {base}, 0x1" for w in S for base in ("s[2:3]", "s[0:3]")]
     return out
 
