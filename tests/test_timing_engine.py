@@ -100,8 +100,10 @@ def test_esram_placement_uses_the_esram_pool():
 
 
 def test_annotation_and_timeline(tmp_path):
+    from gcnsim.isa.liveness import liveness
     r, program, *_ = run("load_chain", "ps4", waves=40)
-    text = render_annotation(program, r)
+    text = render_annotation(program, r, liveness(program))
+    assert " v  " in text and " s " in text
     lines = text.splitlines()
     assert len([line for line in lines if not line.endswith(":")]) == 2 + len(program.instructions)
     waits = [line for line in lines if "s_waitcnt vmcnt(0)" in line]

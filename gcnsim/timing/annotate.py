@@ -8,19 +8,13 @@ from .result import SimResult
 
 
 def _live_counts(liveness, index: int) -> str:
+    """Live VGPRs / SGPRs before the instruction, from gcnsim.isa.liveness.Liveness (or a list of (v, s) pairs)."""
     if liveness is None:
         return ""
-    for name in ("live_counts", "counts_at", "live_at"):
-        fn = getattr(liveness, name, None)
-        if callable(fn):
-            value = fn(index)
-            if isinstance(value, tuple) and len(value) == 2:
-                return f"v{value[0]:>3} s{value[1]:>3}"
-            return str(value)
-    if isinstance(liveness, (list, tuple)) and index < len(liveness):
-        v, s = liveness[index]
-        return f"v{v:>3} s{s:>3}"
-    return ""
+    if hasattr(liveness, "live_vgprs_before"):
+        return f"v{liveness.live_vgprs_before(index):>3} s{liveness.live_sgprs_before(index):>3}"
+    v, s = liveness[index]
+    return f"v{v:>3} s{s:>3}"
 
 
 def render_annotation(program: Program, result: SimResult, liveness=None) -> str:
