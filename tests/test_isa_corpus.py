@@ -85,12 +85,12 @@ def test_corpus_kernel(source: Path, target: str):
         assert live.peak_sgprs <= kernel.sgprs, kernel.name
 
 
-@pytest.mark.parametrize("target", sorted(TARGETS))
+@pytest.mark.parametrize("target", ["r9-nano", "vega64"])
 @pytest.mark.parametrize("source", VULKAN_SOURCES, ids=[str(s.relative_to(SHADERS_DIR)) for s in VULKAN_SOURCES])
 def test_corpus_radv_kernel(source: Path, target: str):
-    """GLSL/HLSL through RADV: the disassembly carries the encoding words, which must match the table's sizes.
-    GFX8/9 text is ACO's own (its code size must match too); on GFX6/7 the text comes another way (the
-    CompiledKernel's isa_source says which) while RADV's statistics stay ACO's, so only the words are compared."""
+    """GLSL/HLSL through RADV's ACO on GFX8/9: the disassembly carries the encoding words, which must match the
+    table's sizes, and ACO's code size. (GFX6/7 RADV text comes from the front end's own route, see its
+    isa_source; it is left to that front end's tests to keep this test's time down.)"""
     kernels = _compile(source, target)
     for kernel in kernels:
         program = program_from_kernel(kernel)
