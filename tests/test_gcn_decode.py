@@ -185,6 +185,23 @@ def test_clrxdisasm_stand_in_protocol(tmp_path):
     assert bad.returncode == 1 and bad.stdout == ""        # nothing printed: gcnsim falls back to RADV's LLVM
 
 
+def test_image_address_width_comes_from_the_reflection_hint():
+    from gcnsim.compile.gcn_decode import ImageHints
+    from gcnsim.compile.gcn_decode.clrx import hints_from_env
+    from gcnsim.compile.vulkan import mimg_coords
+    words = assemble(["image_sample_c_lz v4, v[8:11], s[12:19], s[20:23] dmask:0x1 da",
+                      "image_load_mip v[0:3], v[4:7], s[8:15] dmask:0xf unorm"], "gfx7")
+    code = words[0] + words[1]
+    default = [d.text.split(",")[1].strip() for d in decode(code, "gfx7")]
+    assert default == ["v[8:11]", "v[4:6]"]          # 2D: compare + u, v + layer; u, v + mip
+    volume = decode(code, "gfx7", hints_from_env({"GCNSIM_MIMG_COORDS": "sample=3,load=1"}))
+    assert [d.text.split(",")[1].strip() for d in volume] == ["v[8:12]", "v[4:5]"]
+    assert hints_from_env({}) == ImageHints()
+    reflection = {"textures": [{"type": "sampler3D"}], "images": [{"type": "image2D"}]}
+    assert mimg_coords(reflection) == "sample=3,load=2"
+    assert mimg_coords({"separate_images": [{"type": "texture2D"}, {"type": "texture3D"}]}) == ""
+
+
 def test_undecodable_and_unsupported_chips_are_errors():
     with pytest.raises(DecodeError):
         listing(b"\x00\x00\x81\xbf", "fiji")

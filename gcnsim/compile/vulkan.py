@@ -77,7 +77,8 @@ def _compile(source: Path, target: Any, family: str, language: str, entry: str, 
         reflection = _reflect(spv, source)
         commands.append(("spirv-cross", "--reflect", str(spv)))
         request = {"spirv_path": str(spv), "entry": "main" if language == "glsl" else entry,
-                   "bindings": reflected_bindings(reflection), "push_constant_bytes": push_constant_bytes(reflection)}
+                   "bindings": reflected_bindings(reflection), "push_constant_bytes": push_constant_bytes(reflection),
+                   "mimg_coords": mimg_coords(reflection)}
         exe = run_worker(request, family, compiler, tmp)["executables"][0]
         commands.append(tuple(_worker_env_line(family, compiler)) + (sys.executable, str(WORKER)))
         isa_text, isa_source = _assembly(exe, compiler, family, str(getattr(target, "generation", "")))
@@ -248,6 +249,28 @@ def push_constant_bytes(reflection: dict) -> int:
     return (total + 3) // 4 * 4
 
 
+_DIMENSION = re.compile(r"(1D|2D|3D|Cube|Rect)(MS)?")
+_COORDS = {"1D": 1, "2D": 2, "Rect": 2, "3D": 3, "Cube": 2}   # a cube's face (and any array layer) comes with DA
+
+
+def mimg_coords(reflection: dict) -> str:
+    """Image coordinate counts for the GFX6/7 decoder, e.g. "sample=3,load=2", from the image types: sampled
+    images (textures, separate images) and all images for loads/stores. A kind whose images disagree is left out
+    (the decoder then assumes 2D)."""
+    def coords(sections):
+        found = set()
+        for section in sections:
+            for res in reflection.get(section, []):
+                dim = _DIMENSION.search(str(res.get("type", "")))
+                if dim and "Buffer" not in str(res.get("type", "")):
+                    found.add(_COORDS[dim.group(1)] + (1 if dim.group(2) else 0))
+        return found.pop() if len(found) == 1 else None
+    parts = {"sample": coords(("textures", "separate_images")), "load": coords(("images",))}
+    if parts["load"] is None:
+        parts["load"] = coords(("textures", "separate_images", "images"))
+    return ",".join(f"{k}={v}" for k, v in parts.items() if v is not None)
+
+
 def _workgroup_size(reflection: dict) -> tuple[int, int, int] | None:
     for ep in reflection.get("entryPoints", []):
         if any(ep.get("workgroup_size_is_spec_constant_id", [])):
@@ -303,8 +326,10 @@ def run_worker(request: dict, family: str, compiler: str, tmp: str) -> dict:
     runtime_dir.mkdir(mode=0o700, exist_ok=True)
     what = f"RADV ({'LLVM backend' if compiler == 'llvm' else 'ACO'}, family {family})"
     try:
+        env = worker_env(family, compiler, str(runtime_dir))
+        env["GCNSIM_MIMG_COORDS"] = request.get("mimg_coords", "")   # for the GFX6/7 decoder (clrx.py)
         proc = subprocess.run([sys.executable, str(WORKER)], input=json.dumps(request), capture_output=True,
-                              text=True, timeout=WORKER_TIMEOUT_S, env=worker_env(family, compiler, str(runtime_dir)))
+                              text=True, timeout=WORKER_TIMEOUT_S, env=env)
     except subprocess.TimeoutExpired:
         raise ToolchainError(what, f"pipeline creation hung for more than {WORKER_TIMEOUT_S} s; killed") from None
     if proc.returncode != 0:

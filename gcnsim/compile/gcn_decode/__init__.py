@@ -5,6 +5,6 @@ and LLVM 16 cannot disassemble GFX6/7. `bin/clrxdisasm` is a stand-in with the s
 (`clrxdisasm --gpuType=<chip> -r <file>`); gcnsim.compile.vulkan puts it on the RADV worker's PATH.
 Tables: generate.py (LLVM's assembler is the judge); decoding: decoder.py; CLRX-style output: clrx.py.
 """
-from gcnsim.compile.gcn_decode.decoder import DecodeError, Decoded, decode
+from gcnsim.compile.gcn_decode.decoder import DecodeError, Decoded, ImageHints, decode
 
-__all__ = ["DecodeError", "Decoded", "decode"]
+__all__ = ["DecodeError", "Decoded", "ImageHints", "decode"]

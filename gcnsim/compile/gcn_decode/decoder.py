@@ -29,6 +29,15 @@ class DecodeError(ValueError):
 
 
 @dataclass(frozen=True)
+class ImageHints:
+    """Base address counts for MIMG, which GFX6/7 encodings do not carry: coordinates of the sampled images
+    (image_sample*, image_gather4*) and of the loaded/stored ones (image_load*, image_store*, atomics).
+    The RADV worker passes them from SPIR-V reflection when all images of a kind agree; 2D otherwise."""
+    sample_coords: int = 2
+    load_coords: int = 2
+
+
+@dataclass(frozen=True)
 class Decoded:
     offset_bytes: int
     words: tuple[int, ...]
@@ -103,7 +112,7 @@ def _needs_literal(fmt: str, words: list[int], entry: dict) -> bool:
     return False
 
 
-def decode_one(code: list[int], pos: int, generation: str) -> Decoded:
+def decode_one(code: list[int], pos: int, generation: str, hints: ImageHints = ImageHints()) -> Decoded:
     fmt = classify(code[pos])
     entry = table(generation).get((fmt, opcode_of(fmt, code[pos])))
     if entry is None:
@@ -116,14 +125,17 @@ def decode_one(code: list[int], pos: int, generation: str) -> Decoded:
         size += 1
     if len(code) < pos + size:
         raise DecodeError(f"offset 0x{pos * 4:x}: instruction runs past the end of the code")
-    text = _FORMATTERS.get(fmt, _generic)(entry, code[pos:pos + size], pos, literal)
+    if fmt == "MIMG":
+        text = _mimg(entry, code[pos:pos + size], hints)
+    else:
+        text = _FORMATTERS.get(fmt, _generic)(entry, code[pos:pos + size], pos, literal)
     return Decoded(offset_bytes=pos * 4, words=tuple(code[pos:pos + size]), text=text)
 
 
-def decode(code: list[int], generation: str) -> list[Decoded]:
+def decode(code: list[int], generation: str, hints: ImageHints = ImageHints()) -> list[Decoded]:
     out, pos = [], 0
     while pos < len(code):
-        ins = decode_one(code, pos, generation)
+        ins = decode_one(code, pos, generation, hints)
         out.append(ins)
         pos += len(ins.words)
     return out
@@ -222,24 +234,27 @@ def _buffer(entry: dict, words: list[int], pos: int, literal: int | None) -> str
     return _join(entry["name"], ops, "".join(f" {f}" for f in flags))
 
 
-def _image_addresses(name: str, da: int) -> int:
-    """MIMG has no address-count field on GFX6/7: assume a 2D resource plus the opcode's extra operands."""
+def _image_addresses(name: str, da: int, hints: ImageHints) -> int:
+    """MIMG has no address-count field on GFX6/7: the resource's coordinates (hints) plus the opcode's extra
+    operands (compare, offset, bias, LOD or mip level, derivatives) plus the layer/face when `da` is set."""
     if name.startswith("image_get_resinfo"):
         return 1
-    extra = sum(1 for tag in ("_c", "_o", "_b") if tag + "_" in name + "_")
-    extra += 1 if ("_l_" in name + "_" or name.endswith("_mip")) else 0
-    extra += 4 if ("_d_" in name + "_" or "_cd" in name) else 0
-    return 2 + extra + da
+    sampled = name.startswith(("image_sample", "image_gather4"))
+    coords = hints.sample_coords if sampled else hints.load_coords
+    tagged = name + "_"
+    extra = sum(1 for tag in ("_c_", "_o_", "_b_", "_l_", "_cl_") if tag in tagged) + (1 if name.endswith("_mip") else 0)
+    extra += 2 * coords if ("_d_" in tagged or "_cd" in name) else 0
+    return coords + extra + da
 
 
-def _mimg(entry: dict, words: list[int], pos: int, literal: int | None) -> str:
+def _mimg(entry: dict, words: list[int], hints: ImageHints) -> str:
     w0, name = words[0], entry["name"]
     dmask, tfe, da, r128 = bits(w0, 8, 4), bits(w0, 16, 1), bits(w0, 14, 1), bits(w0, 15, 1)
     data_width = (4 if "gather4" in name else max(bin(dmask).count("1"), 1)) + tfe
     if "atomic" in name:
         data_width = entry["operands"][0][2]
     ops = [_range("v", field(words, "MIMG", "vdata"), data_width),
-           _range("v", field(words, "MIMG", "vaddr"), _image_addresses(name, da)),
+           _range("v", field(words, "MIMG", "vaddr"), _image_addresses(name, da, hints)),
            _range("s", field(words, "MIMG", "srsrc") * 4, 4 if r128 else 8)]
     if any(s[0] == "ssamp" for s in entry["operands"]):
         ops.append(_range("s", field(words, "MIMG", "ssamp") * 4, 4))
@@ -274,4 +289,4 @@ def _flat(entry: dict, words: list[int], pos: int, literal: int | None) -> str:
 
 
 _FORMATTERS = {"SOPP": _sopp, "SOPK": _sopk, "SMRD": _smrd, "VOP3": _vop3, "MUBUF": _buffer, "MTBUF": _buffer,
-               "MIMG": _mimg, "DS": _ds, "FLAT": _flat}
+               "DS": _ds, "FLAT": _flat}
