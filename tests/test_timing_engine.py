@@ -128,3 +128,16 @@ def test_issue_bound_cycles_agree_with_llvm_mca(name, defines):
     expected = 4 * mca["block_rthroughput"] + (spec.quarter_rate_cycles - spec.valu_cycles) * quarter
     ours = r.stalls["issued"] + r.stalls["fetch"] + r.stalls["dependency"] + r.stalls["issue_conflict"]
     assert ours == pytest.approx(expected, rel=0.10)
+
+
+@pytest.mark.parametrize("shader", ["copy", "image_sample", "sampler_shared"])
+def test_single_wave_latency_is_near_acos_estimate(shader):
+    """ACO's "Latency" statistic (RADV, straight-line GLSL) vs one simulated wave without the dispatch overheads.
+    Documented margin 35%: ours pays a cold L1+L2+DRAM miss (620 cycles) where ACO assumes 320 per VMEM."""
+    compiled = compile_source(SHADERS_DIR / "starter" / f"{shader}.comp", "ps4", compiler="aco")[0]
+    program = program_from_kernel(compiled)
+    assert not any(i.unit == "branch" for i in program.instructions)
+    r = simulate_dispatch(synthetic_trace(program, global_size=64, local_size=64), program, "ps4", kernel=compiled)
+    spec = timing_spec("ps4")
+    ours = r.cycles - spec.dispatch_overhead_cycles - spec.drain_overhead_cycles
+    assert ours == pytest.approx(compiled.statistics["Latency"], rel=0.35)
