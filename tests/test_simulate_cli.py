@@ -28,6 +28,10 @@ def test_json_document(run_cli):
     assert doc["check"] == "pass" and doc["generation"] == "gfx8" and doc["target"] == "r9-nano"
     assert doc["waves"] == 8 and doc["wave_instructions"] > 1000
     assert {b["name"] for b in doc["buffers"]} >= {"out_f", "out_u", "out_i"}
+    mix = doc["instructions_by_unit"]
+    # a[i], b[i] and two libclc log2 table lookups per wave
+    assert sum(mix.values()) == doc["wave_instructions"] and mix["vmem_load"] == 4 * doc["waves"]
+    assert 0.5 < doc["valu_lane_utilisation"] < 1.0           # the data-dependent loop diverges
 
 
 def test_without_check_is_skipped(run_cli):

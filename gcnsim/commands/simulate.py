@@ -126,6 +126,9 @@ def _dispatch(kernel, launch, target, args, reference, **tolerance) -> dict:
              "waves": result.waves, "wave_instructions": result.wave_instructions,
              "emulation_seconds": round(result.seconds, 3), "vgprs": kernel.vgprs, "sgprs": kernel.sgprs,
              "lds_bytes": kernel.lds_bytes}
+    if result.trace is not None:
+        from gcnsim.emu.trace_stats import dynamic_mix
+        entry.update(dynamic_mix(result.trace, program))
     if reference is None:
         entry["check"] = "skipped"
         entry["buffers"] = []
@@ -180,7 +183,10 @@ def _render(doc: dict) -> str:
 
 def _summary(entry: dict) -> str:
     text = (f"{entry['generation']} ({entry['mcpu']}), {entry['waves']} waves, {entry['wave_instructions']} "
-            f"wave-instructions emulated in {entry['emulation_seconds']:.2f} s; check vs PoCL: {entry['check']}")
+            f"wave-instructions emulated in {entry['emulation_seconds']:.2f} s")
+    if entry.get("valu_lane_utilisation") is not None:
+        text += f", VALU lanes busy {100 * entry['valu_lane_utilisation']:.0f}%"
+    text += f"; check vs PoCL: {entry['check']}"
     if "time_ms" in entry:
         text += f"; {entry['time_ms']:.3f} ms"
     return text
