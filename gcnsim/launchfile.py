@@ -172,10 +172,14 @@ def _file_data(raw, where, base_dir, dtype, count) -> np.ndarray:
 
 
 def parse_vector_dtype(name: Any, where: _Where) -> tuple[np.dtype, int]:
-    """"float4" -> (float32, 4); "float32" -> (float32, 1); OpenCL names (int, uint2 ...) accepted."""
+    """"float4" -> (float32, 4); "float32" -> (float32, 1); OpenCL names (int, uint2 ...) accepted; "float16" is
+    the half-precision dtype, so 16-wide vectors are written "float32x16" (any dtype x 2/3/4/8/16)."""
     if isinstance(name, str):
         if name in DTYPES:
             return DTYPES[name], 1
+        base, _, count = name.partition("x")           # "float32x16": OpenCL float16 (16 floats), unambiguous
+        if base in DTYPES and count.isdigit() and int(count) in VECTOR_WIDTHS:
+            return DTYPES[base], int(count)
         base = name.rstrip("0123456789")
         width = name[len(base):]
         base_dtype = DTYPES.get(base) or DTYPES.get(OPENCL_NAMES.get(base, ""))

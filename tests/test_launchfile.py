@@ -113,3 +113,12 @@ def test_shipped_launch_files_parse():
         launch = load_launch(file)
         source = tomllib.loads(file.read_text()).get("source", f"launches/{file.stem}.cl")
         assert (SHADERS_DIR / source).is_file() and launch.args and launch.kernel
+
+
+def test_sixteen_wide_vectors_are_written_with_x(tmp_path):
+    launch = load_launch(write(tmp_path, '[[args]]\nname = "v"\ntype = "scalar"\ndtype = "float32x16"\nvalue = [' +
+                               ", ".join(str(i) for i in range(16)) + ']\n[[args]]\nname = "h"\ntype = "scalar"\n'
+                               'dtype = "float16"\nvalue = 1.5\n'))
+    v, h = launch.args
+    assert v.value.dtype == np.float32 and v.value.shape == (16,)
+    assert h.value.dtype == np.float16 and h.value.shape == ()
