@@ -1,7 +1,7 @@
 """GLSL/HLSL compute front end: glslang -> SPIR-V (spirv-val) -> Mesa RADV on a null device -> CompiledKernel.
 
     compile_vulkan("shaders/starter/copy.comp", "ps4")                    # ACO (RADV's default compiler)
-    compile_vulkan("shaders/starter/sampler_lesson.hlsl", "hd7970", entry="per_texture", compiler="llvm")
+    compile_vulkan("shaders/starter/sampler_lesson.hlsl", "hd7970", entry="SharedSampler", compiler="llvm")
 
 The Vulkan work runs in a child process (radv_worker.py) so a driver crash or hang is a ToolchainError naming RADV
 and the chip family, never a dead caller. Figures are RADV's own pipeline statistics, copied verbatim.
@@ -41,8 +41,9 @@ NO_ASSEMBLY = "not supported"   # RADV's "Shader disassembly is not supported in
 
 def compile_vulkan(path: str | Path, target: Any, *, entry: str | None = None, defines=None,
                    include_dirs: Iterable[str] = (), compiler: str = "aco") -> list[CompiledKernel]:
-    """Compile one GLSL (.comp/.glsl) or HLSL (.hlsl) compute shader for `target` with RADV's `compiler`
-    ("aco" or "llvm"). Returns one CompiledKernel. Cached by content (source, includes, defines, tools)."""
+    """Compile a GLSL (.comp/.glsl) or HLSL (.hlsl) compute shader for `target` with RADV's `compiler`
+    ("aco" or "llvm"). One CompiledKernel per entry point: GLSL has one; HLSL `entry`, or else every
+    [numthreads] function. Cached by content (source, includes, defines, tools, target, compiler)."""
     from gcnsim.compile import resolve_target
     source = Path(path)
     if not source.is_file():
