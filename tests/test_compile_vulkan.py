@@ -125,7 +125,7 @@ def test_breakdown_of_a_buffer_only_shader():
     s = k.statistics
     assert s["sgpr_breakdown.buffer_descriptors"] == s["sgpr_breakdown.declared.buffer_descriptors"] == 8
     assert s["sgpr_breakdown.image_descriptors"] == s["sgpr_breakdown.sampler_descriptors"] == 0
-    assert s["sgpr_breakdown.rest"] == k.sgprs - 8
+    assert s["sgpr_breakdown.descriptor_total"] == 8 and s["sgpr_breakdown.sgprs"] == k.sgprs
 
 
 def test_reflection_sizes_push_constants_and_bindings(tmp_path):

@@ -430,9 +430,9 @@ def sgpr_breakdown(reflection: dict, isa_text: str, sgprs: int) -> dict[str, flo
     out = {f"sgpr_breakdown.declared.{k}": float(v) for k, v in declared.items()}
     out.update({f"sgpr_breakdown.{k}": float(v) for k, v in loaded.items()})
     out["sgpr_breakdown.push_constant_dwords"] = float(push_constant_bytes(reflection) // 4)
-    descriptors = sum(loaded.values()) - loaded["other_loads"]
-    out["sgpr_breakdown.descriptor_total"] = float(descriptors)
-    out["sgpr_breakdown.rest"] = float(max(sgprs - descriptors, 0))
+    # Summed over the whole program: registers are reused, so this may exceed the kernel's SGPR count.
+    out["sgpr_breakdown.descriptor_total"] = float(sum(loaded.values()) - loaded["other_loads"])
+    out["sgpr_breakdown.sgprs"] = float(sgprs)
     return out
 
 
