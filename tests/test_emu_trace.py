@@ -62,3 +62,12 @@ def test_barriers_are_counted():
     assert trace.waves_per_group == 4
     assert {w.barriers for w in trace.waves} == {9}          # 1 + log2(256) reduction steps
     assert any(a.space == "lds" for w in trace.waves for a in w.memory.values())
+
+
+def test_private_arrays_run_in_scratch_and_are_traced():
+    launch = load_launch(LAUNCHES / "scratch.toml")
+    kernel = compile_source(LAUNCHES / "scratch.cl", "hd7970", kernel="scratch")[0]
+    assert kernel.scratch_bytes > 0
+    trace = emulate(kernel, launch).trace
+    private = [a for w in trace.waves for a in w.memory.values() if a.space == "scratch"]
+    assert private and all(int(a.addresses.max()) < kernel.scratch_bytes for a in private)

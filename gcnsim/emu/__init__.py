@@ -88,8 +88,9 @@ def emulate(kernel: CompiledKernel, launch: Launch, program: Program | None = No
         st = WaveState(len(wave_ids), res.vgprs)
         st.generation = program.generation or "gfx7"
         st.float_flush_f32 = not res.f32_denormals
-        abi.initial_registers(st, res, addresses["kernarg"], wave_ids, waves_per_group, local)
-        env = BatchEnv(run, st, wave_ids, waves_per_group)
+        abi.initial_registers(st, res, addresses["kernarg"], wave_ids, waves_per_group, local,
+                              kernel.scratch_bytes)
+        env = BatchEnv(run, st, wave_ids, waves_per_group, kernel.scratch_bytes)
         with np.errstate(all="ignore"):
             executed += run_batch(run, st, env, max_instructions)
         if env.recorder is not None:
@@ -121,9 +122,6 @@ def _padded(values) -> tuple[int, int, int]:
 
 
 def _check_supported(kernel: CompiledKernel, res: abi.ProgramResources, launch: Launch) -> None:
-    if res.scratch_enabled or kernel.scratch_bytes:
-        raise UnsupportedInstruction(f"kernel {kernel.name} uses scratch (private) memory ({kernel.scratch_bytes} "
-                                     f"bytes per work-item), which the emulator does not model yet")
     if res.user_sgprs != 2:
         raise UnsupportedInstruction(f"kernel {kernel.name}: {res.user_sgprs} user SGPRs; the emulator knows the "
                                      f"amdgcn-- layout with 2 (the kernel-argument pointer)")

@@ -113,7 +113,7 @@ def _arg_bytes(kernel, index, arg, addresses, lds_offsets) -> bytes:
 
 
 def initial_registers(st, res: ProgramResources, kernarg_address: int, group_ids: np.ndarray,
-                      waves_per_group: int, local_size: tuple[int, int, int]) -> None:
+                      waves_per_group: int, local_size: tuple[int, int, int], scratch_bytes: int = 0) -> None:
     """User and system SGPRs, work-item ids in v0..v2 and EXEC for every wave of the batch.
     group_ids: (W, 3) workgroup id of each wave."""
     from .state import EXEC_HI, EXEC_LO
@@ -128,6 +128,10 @@ def initial_registers(st, res: ProgramResources, kernarg_address: int, group_ids
     wave_in_group = np.arange(st.waves) % waves_per_group
     if res.tg_size_enabled:
         st.sgpr[row] = np.uint32(waves_per_group) | (wave_in_group.astype(np.uint32) << np.uint32(6))
+        row += 1
+    if res.scratch_enabled:
+        # scratch wave offset: this wave's slot (64 lanes x ScratchSize bytes) in the batch's scratch array
+        st.sgpr[row] = (np.arange(st.waves) * 64 * scratch_bytes).astype(np.uint32)
         row += 1
     linear = wave_in_group[:, None] * 64 + np.arange(64)[None, :]
     lx, ly, lz = local_size

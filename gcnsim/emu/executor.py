@@ -32,7 +32,7 @@ class EmulatorFault(KernelFailure):
 class BatchEnv:
     """What memory instructions need beyond the registers: memory, LDS, fault reporting, the trace."""
 
-    def __init__(self, run, st: WaveState, group_ids: np.ndarray, waves_per_group: int):
+    def __init__(self, run, st: WaveState, group_ids: np.ndarray, waves_per_group: int, scratch_bytes: int = 0):
         self.run, self.st = run, st
         self.mem: FlatMemory = run.memory
         self.generation = run.program.generation or "gfx7"
@@ -45,6 +45,8 @@ class BatchEnv:
         self.group_ids = group_ids
         self.waves_per_group = waves_per_group
         self.recorder = Recorder(st.waves, run.memory) if run.record else None
+        self.scratch_bytes = scratch_bytes            # per lane (the kernel's ScratchSize)
+        self.scratch = np.zeros(st.waves * 64 * scratch_bytes + 16, dtype=np.uint8)
 
     # ---- global memory checks -----------------------------------------------------------------------------
     def checked(self, ci, st, addresses: np.ndarray, size_bytes: int, space: str, lanes: np.ndarray):
@@ -66,6 +68,12 @@ class BatchEnv:
                      "buffer": allocation.name if allocation else None,
                      "buffer_base": allocation.base if allocation else None,
                      "buffer_bytes": allocation.size_bytes if allocation else None})
+
+    def scratch_fault(self, ci, flat_lane: int, address: int, size_bytes: int):
+        wave, lane = divmod(flat_lane, 64)
+        self._raise(ci, wave, lane, f"out-of-bounds private (scratch) access of {size_bytes} bytes at private offset "
+                    f"{address}: each work-item has {self.scratch_bytes} bytes", {"address": address,
+                    "bytes": size_bytes, "space": "scratch", "scratch_bytes": self.scratch_bytes})
 
     def lds_fault(self, ci, st, flat_lane: int, address: int, size_bytes: int):
         wave, lane = divmod(flat_lane, 64)

@@ -16,6 +16,9 @@ U64 = np.uint64
 _RELOC = re.compile(r"^\(?([A-Za-z_.$][\w.$]*)@(gotpcrel32|rel32|gotpcrel|abs32)@(lo|hi)\s*([+-]\s*\d+)?\)?$")
 
 
+SCRATCH_SYMBOLS = ("SCRATCH_RSRC_DWORD0", "SCRATCH_RSRC_DWORD1")
+
+
 class EmuSetupError(Exception):
     """An operand the emulator cannot interpret (reported with the instruction by the caller)."""
 
@@ -134,6 +137,8 @@ def make_src(op: Operand, reloc=None):
         return Const(0, 0, 0)
     if kind in ("inline", "literal"):
         return make_const(op)
+    if op.name in SCRATCH_SYMBOLS:
+        return Const(0, 0, 0)          # the scratch V# base: 0 here; the wave offset SGPR carries the slot
     if kind in ("other", "label") and reloc is not None:
         match = _RELOC.match(op.name.replace(" ", ""))
         if match:

@@ -69,10 +69,58 @@ def _lanes(st: WaveState, addresses: np.ndarray):
     return mask, flat, np.broadcast_to(addresses, mask.shape).reshape(-1)[flat]
 
 
+def _is_scratch(st: WaveState, ci: Compiled, vaddr_i: int) -> bool:
+    """The scratch V# clang builds has ADD_TID_ENABLE (dword 3 bit 23): per-lane private memory."""
+    rsrc = ci.srcs[vaddr_i + 1].index
+    return bool((st.sgpr[rsrc + 3][st.active] >> U32(23) & U32(1)).any())
+
+
+def _scratch_lanes(st: WaveState, ci: Compiled, vaddr_i: int, size_bytes: int):
+    """Lanes and their offsets into the batch's scratch array: the wave's slot (V# base = wave offset) + lane x
+    ScratchSize + the private offset (soffset + offen VGPR + instruction offset), bounds-checked per lane."""
+    env = ci.env
+    mods = ci.ins.modifiers
+    rsrc = ci.srcs[vaddr_i + 1].index
+    slot = st.sgpr[rsrc].astype(I64)[:, None]
+    private = np.asarray(ci.srcs[vaddr_i + 2].v(st), dtype=I64) + int(mods.get("offset", 0) or 0)
+    if mods.get("offen"):
+        private = private + st.vgpr[ci.srcs[vaddr_i].index].astype(I64)
+    private = np.broadcast_to(private, (st.waves, 64))
+    mask = st.lane_mask()
+    lanes = np.flatnonzero(mask)
+    priv = private.reshape(-1)[lanes]
+    bad = (priv < 0) | (priv + size_bytes > env.scratch_bytes)
+    if bad.any():
+        env.scratch_fault(ci, int(lanes[np.argmax(bad)]), int(priv[np.argmax(bad)]), size_bytes)
+    offsets = np.broadcast_to(slot, (st.waves, 64)).reshape(-1)[lanes] + (lanes % 64) * env.scratch_bytes + priv
+    return mask, lanes, offsets, private
+
+
+def _scratch_access(st: WaveState, ci: Compiled, size_bytes: int, load: bool, vaddr_i: int, data: int,
+                    signed: bool = False):
+    from .memory import gather_dwords, gather_small, scatter_dwords, scatter_small
+    env = ci.env
+    mask, lanes, offsets, private = _scratch_lanes(st, ci, vaddr_i, size_bytes)
+    if load and size_bytes >= 4:
+        values = gather_dwords(env.scratch, offsets, size_bytes // 4)
+        for k in range(size_bytes // 4):
+            st.vgpr[data + k].reshape(-1)[lanes] = values[:, k]
+    elif load:
+        st.vgpr[data].reshape(-1)[lanes] = gather_small(env.scratch, offsets, size_bytes, signed)
+    elif size_bytes >= 4:
+        scatter_dwords(env.scratch, offsets, np.stack([st.vgpr[data + k].reshape(-1)[lanes]
+                                                       for k in range(size_bytes // 4)], axis=1))
+    else:
+        scatter_small(env.scratch, offsets, st.vgpr[data].reshape(-1)[lanes], size_bytes)
+    env.record_vector(ci, st, mask, private.astype(U64), size_bytes, "scratch")
+
+
 def vmem_load(size_bytes: int, signed: bool = False, flat: bool = False):
     """buffer_load_* / flat_load_*: dwords (size_bytes multiple of 4) or a zero/sign-extended byte or short."""
     def run(st: WaveState, ci: Compiled):
         env = ci.env
+        if not flat and _is_scratch(st, ci, 0):
+            return _scratch_access(st, ci, size_bytes, True, 0, ci.dsts[0].index, signed)
         addresses = _flat_addresses(st, ci, 0) if flat else _mubuf_addresses(st, ci, 0)
         mask, lanes, addr = _lanes(st, addresses)
         offsets = env.checked(ci, st, addr, size_bytes, "global", lanes)
@@ -91,6 +139,8 @@ def vmem_store(size_bytes: int, flat: bool = False):
     """buffer_store_* (vdata, vaddr, srsrc, soffset) / flat_store_* (vaddr, vdata)."""
     def run(st: WaveState, ci: Compiled):
         env = ci.env
+        if not flat and _is_scratch(st, ci, 1):
+            return _scratch_access(st, ci, size_bytes, False, 1, ci.srcs[0].index)
         if flat:
             addresses, data = _flat_addresses(st, ci, 0), ci.srcs[1].index
         else:

@@ -7,7 +7,7 @@ from gcnsim.errors import GcnsimError
 from gcnsim.isa.instruction import Instruction, Operand, Program
 
 from .compiled import Compiled, omod_of
-from .operands import EmuSetupError, make_dst, make_src
+from .operands import SCRATCH_SYMBOLS, EmuSetupError, make_dst, make_src
 from .sdwa import wrap_sdwa
 from .semantics import TABLE
 
@@ -72,6 +72,6 @@ def prepare(program: Program, ins: Instruction, reloc) -> Compiled:
 def _src(op: Operand, reloc, ins: Instruction):
     if op.kind == "imm":
         op = Operand(kind="inline", value=int(op.value or 0))
-    if op.kind == "literal" and op.name:
+    if op.kind == "literal" and op.name and op.name not in SCRATCH_SYMBOLS:
         return make_src(Operand(kind="other", name=op.name), lambda *a: reloc(ins, *a))
     return make_src(op, lambda *a: reloc(ins, *a))
