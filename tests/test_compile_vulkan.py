@@ -163,6 +163,19 @@ def test_hlsl_syntax_error_and_plain_glsl_suffix(tmp_path):
     assert k.name == "plain" and k.reqd_work_group_size == (32, 1, 1) and "s_endpgm" in k.isa_text
 
 
+def test_hlsl_registers_get_distinct_bindings_and_collisions_are_bad_input(tmp_path):
+    spv = tmp_path / "s.spv"
+    subprocess.run(["glslangValidator", *vulkan._glslang_flags("hlsl", STARTER / "sample_vs_load.hlsl", "LoadProbes"),
+                    "-o", str(spv), str(STARTER / "sample_vs_load.hlsl")], check=True, capture_output=True)
+    bindings = {b["name"]: b["binding"] for b in vulkan.reflected_bindings(vulkan._reflect(spv, spv))}
+    assert bindings == {"probes": 0, "result": 32, "Params": 48}
+    clash = tmp_path / "clash.comp"
+    clash.write_text("#version 450\nlayout(local_size_x = 64) in;\nlayout(binding = 0) buffer A { float a[]; };\n"
+                     "layout(binding = 0) uniform sampler2D t;\nvoid main() { a[0] = textureLod(t, vec2(0), 0).x; }\n")
+    with pytest.raises(BadInput, match="'t' and 'A' share descriptor set 0 binding 0"):
+        compile_vulkan(clash, "r9-nano")
+
+
 def test_defines_and_include_dirs_reach_glslang(tmp_path):
     (tmp_path / "inc").mkdir()
     (tmp_path / "inc" / "body.inc").write_text("layout(local_size_x = GROUP) in;\nvoid main() {}\n")

@@ -32,7 +32,9 @@ ICD_JSON = "/usr/share/vulkan/icd.d/radeon_icd.x86_64.json"
 WORKER = Path(__file__).with_name("radv_worker.py")
 WORKER_TIMEOUT_S = 120          # pipeline creation takes well under a second; longer means RADV hung
 TOOL_PACKAGES = {"glslangValidator": "glslang-tools", "spirv-val": "spirv-tools", "spirv-cross": "spirv-cross"}
-HLSL_BINDING_SHIFTS = (("--shift-sampler-binding", 16), ("--shift-UAV-binding", 32), ("--shift-cbuffer-binding", 48))
+# HLSL t#, s#, u#, b# registers -> Vulkan bindings #, 16+#, 32+#, 48+# (u# covers images, UAVs and SSBOs)
+HLSL_BINDING_SHIFTS = (("--shift-sampler-binding", 16), ("--shift-image-binding", 32), ("--shift-uav-binding", 32),
+                       ("--shift-ssbo-binding", 32), ("--shift-cbuffer-binding", 48))
 # Descriptor sizes in SGPRs (GCN ISA manuals: image resource 8 dwords, sampler 4, buffer resource 4).
 IMAGE_DESCRIPTOR_SGPRS, SAMPLER_DESCRIPTOR_SGPRS, BUFFER_DESCRIPTOR_SGPRS = 8, 4, 4
 SKIPPED_STATISTICS = {"Driver pipeline hash", "Hash"}   # identities, not figures
@@ -77,8 +79,10 @@ def _compile(source: Path, target: Any, family: str, language: str, entry: str, 
         commands.append(_run_tool(["spirv-val", "--target-env", "vulkan1.1", str(spv)], "spirv-val", source))
         reflection = _reflect(spv, source)
         commands.append(("spirv-cross", "--reflect", str(spv)))
+        bindings = reflected_bindings(reflection)
+        check_bindings(bindings, source)
         request = {"spirv_path": str(spv), "entry": "main" if language == "glsl" else entry,
-                   "bindings": reflected_bindings(reflection), "push_constant_bytes": push_constant_bytes(reflection),
+                   "bindings": bindings, "push_constant_bytes": push_constant_bytes(reflection),
                    "mimg_coords": mimg_coords(reflection)}
         exe = run_worker(request, family, compiler, tmp)["executables"][0]
         commands.append(tuple(_worker_env_line(family, compiler)) + (sys.executable, str(WORKER)))
@@ -141,14 +145,19 @@ def _tool(name: str) -> str:
     return found
 
 
-def _glslang(source: Path, language: str, entry: str, defines, dirs, spv: Path) -> tuple[str, ...]:
-    argv = [_tool("glslangValidator"), "-V", "--target-env", "vulkan1.1"]
+def _glslang_flags(language: str, source: Path, entry: str) -> list[str]:
+    flags = ["-V", "--target-env", "vulkan1.1"]
     if language == "hlsl":
-        argv += ["-D", "-e", entry, "-S", "comp"]
+        flags += ["-D", "-e", entry, "-S", "comp"]
         for flag, shift in HLSL_BINDING_SHIFTS:
-            argv += [flag, str(shift)]
+            flags += [flag, str(shift)]
     elif source.suffix.lower() == ".glsl":
-        argv += ["-S", "comp"]
+        flags += ["-S", "comp"]
+    return flags
+
+
+def _glslang(source: Path, language: str, entry: str, defines, dirs, spv: Path) -> tuple[str, ...]:
+    argv = [_tool("glslangValidator"), *_glslang_flags(language, source, entry)]
     argv += define_flags(defines) + [f"-I{d}" for d in dirs] + ["-o", str(spv), str(source)]
     proc = subprocess.run(argv, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -207,6 +216,18 @@ def reflected_bindings(reflection: dict) -> list[dict]:
                              "type": _descriptor_type(section, str(res.get("type", ""))), "count": count,
                              "name": res.get("name", "")})
     return sorted(bindings, key=lambda b: (b["set"], b["binding"]))
+
+
+def check_bindings(bindings: list[dict], source: Path) -> None:
+    """Two resources on one (set, binding) would make the descriptor set layout, and so the code, wrong."""
+    seen: dict[tuple[int, int], str] = {}
+    for b in bindings:
+        key = (b["set"], b["binding"])
+        if key in seen:
+            raise BadInput(f"{source}: '{seen[key]}' and '{b['name']}' share descriptor set {key[0]} binding "
+                           f"{key[1]}; give them distinct bindings (HLSL: registers t#, s#, u#, b# map to "
+                           f"bindings #, 16+#, 32+#, 48+#)")
+        seen[key] = b["name"]
 
 
 _SCALAR_BYTES = {"float": 4, "int": 4, "uint": 4, "bool": 4, "double": 8, "int64_t": 8, "uint64_t": 8,
@@ -437,22 +458,45 @@ def sgpr_breakdown(reflection: dict, isa_text: str, sgprs: int) -> dict[str, flo
 
 
 def _loaded_descriptors(isa_text: str) -> dict[str, int]:
-    """Walk the ISA once, per SGPR: each register an s_load_dwordx4/x8/x16 writes counts for the kind of the first
-    instruction that reads it as a descriptor (an x8 load may fetch two adjacent 4-dword buffer descriptors)."""
-    pending: set[int] = set()                   # SGPRs loaded by a descriptor-sized s_load, not yet used
+    """Walk the ISA once, per SGPR: each register an s_load_dwordx4/x8/x16 writes counts once, for the kind of the
+    first instruction reading it (or a copy of it: ACO moves descriptors with s_mov_b64) as a descriptor. An x8 load
+    may fetch two adjacent 4-dword buffer descriptors; registers never read that way are `other_loads`."""
+    origin: dict[int, tuple[int, int]] = {}     # SGPR -> (load number, dword in that load) it currently holds
+    counted: set[tuple[int, int]] = set()
+    loaded = 0
     counts = {"image_descriptors": 0, "sampler_descriptors": 0, "buffer_descriptors": 0, "other_loads": 0}
     for line in isa_text.splitlines():
+        copy = _COPY.match(line)
+        if copy:
+            for d, r in zip(_sgprs(copy.group(1)), _sgprs(copy.group(2))):
+                origin.pop(d, None)
+                if r in origin:
+                    origin[d] = origin[r]
+            continue
         for (lo, hi), kind in _uses(line):
-            used = pending.intersection(range(lo, hi + 1))
-            counts[kind] += len(used)
-            pending -= used
+            for reg in range(lo, hi + 1):
+                if reg in origin and origin[reg] not in counted:
+                    counted.add(origin[reg])
+                    counts[kind] += 1
         load = _LOAD.match(line)
         if load:
-            written = set(range(int(load.group(2)), int(load.group(3)) + 1))
-            counts["other_loads"] += len(pending & written)   # overwritten before any use
-            pending |= written
-    counts["other_loads"] += len(pending)
+            for i, reg in enumerate(range(int(load.group(2)), int(load.group(3)) + 1)):
+                origin[reg] = (loaded, i)
+            loaded += 1
+    total = sum(len(range(int(m.group(2)), int(m.group(3)) + 1)) for m in map(_LOAD.match, isa_text.splitlines()) if m)
+    counts["other_loads"] = total - len(counted)
     return counts
+
+
+_SREG = r"(s\d+|s\[\d+:\d+\])"
+_COPY = re.compile(r"^\s*s_mov_b(?:32|64)\s+" + _SREG + r"\s*,\s*" + _SREG + r"\s*(?:;|$)")
+
+
+def _sgprs(text: str) -> list[int]:
+    if text.startswith("s["):
+        lo, hi = text[2:-1].split(":")
+        return list(range(int(lo), int(hi) + 1))
+    return [int(text[1:])]
 
 
 def _uses(line: str) -> list[tuple[tuple[int, int], str]]:
