@@ -81,7 +81,7 @@ def test_alu_bound_kernel_reaches_but_never_exceeds_peak_flops(tname):
 
 def test_streaming_kernel_scales_with_cus_until_dram_rate():
     compiled, program = kernel("stream_copy")
-    trace = synthetic_trace(program, global_size=64 * 1024, local_size=64)
+    trace = synthetic_trace(program, global_size=64 * 2048, local_size=64)
     peak = load_target("ps4").memory.dram_gbps
     rates = {}
     for cus in (1, 2, 4, 18):
@@ -151,3 +151,13 @@ def test_lds_conflicts_cost_end_to_end():
     # ds_read2_b32: stride 1 needs 2 cycles per half-wave (64 dwords), stride 32 puts 32 dwords on one bank
     assert lds_cycles[32] / lds_cycles[1] == pytest.approx(16, rel=0.1)
     assert bad.cycles > base.cycles
+
+
+def test_write_backs_count_against_the_dram_rate():
+    # 2 MiB read + 2 MiB written through a 512 KiB L2: dirty lines are written back during and after the waves;
+    # the dispatch is not over before its write traffic is, so bytes / time never exceeds the DDR3 rate
+    compiled, program = kernel("stream_copy", "xb1")
+    trace = synthetic_trace(program, global_size=64 * 2048, local_size=64)
+    r = simulate_dispatch(trace, program, "xb1", kernel=compiled)
+    assert r.bytes["dram"] >= 4 * 2 ** 20 - 512 * 1024
+    assert 0.8 * 68.3 <= r.dram_gbps <= load_target("xb1").memory.dram_gbps

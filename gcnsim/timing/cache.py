@@ -4,6 +4,7 @@ unchanged work hit it. Keys are content hashes: a changed kernel, launch, target
 misses. Corrupt entries are ignored and rewritten."""
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -15,6 +16,16 @@ from .. import MODEL_VERSION
 from ..jsonout import to_jsonable
 from ..paths import cache_dir
 from .result import InstructionStats, SimResult, Timeline
+
+
+@functools.lru_cache(maxsize=1)
+def model_digest() -> str:
+    """A hash of the timing model's own source: any change to the model misses the cache, even one made
+    without bumping MODEL_VERSION."""
+    h = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(path.name.encode() + path.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def _launch_digest(launch: Any) -> str:
@@ -37,7 +48,7 @@ def cache_key(kernel: Any, launch: Any, target: Any, **options: Any) -> str:
     """kernel: a CompiledKernel (its ISA text and resources are hashed); target: a Target (all its figures)."""
     from ..targets import target_config
     h = hashlib.sha256()
-    h.update(MODEL_VERSION.encode())
+    h.update(MODEL_VERSION.encode() + model_digest().encode())
     h.update(kernel.isa_text.encode())
     h.update(repr((kernel.name, kernel.vgprs, kernel.sgprs, kernel.lds_bytes, kernel.mcpu)).encode())
     h.update(_launch_digest(launch).encode())

@@ -215,6 +215,10 @@ def _progress_bar(total: int):
 
 def build_result(sim: Simulation, kernel: str) -> SimResult:
     spec, res = sim.spec, sim.res
+    # the dispatch ends when its last wave ended and the memory pools finished the transfers it queued
+    # (write-backs of evicted dirty lines), then the drain overhead
+    traffic_end = math.ceil(max(pool.free_at for pool in sim.memory.pools.values()))
+    sim.end = max(sim.end, traffic_end)
     cycles = sim.end - sim.start + spec.drain_overhead_cycles
     nsimd = spec.cus * spec.simds
     slot_cycles = nsimd * spec.wave_slots_per_simd * cycles
