@@ -456,82 +456,123 @@ def _images():
             Image("colour", "colour_half", "rgba32f"))
 
 
+@dataclass(frozen=True)
+class _Ctx:
+    """What every pass of one plan shares: sizes, camera arguments, defines."""
+    lay: dict
+    cam: SsrCamera
+    cam_args: tuple
+    defines: dict
+    steps: int
+    early_out: bool
+    hiz: bool
+
+    @property
+    def raw_shape(self):
+        return (self.lay["hh"], self.lay["hw"], 4)
+
+    @property
+    def mask_shape(self):
+        return (self.lay["tiles_y"], self.lay["tiles_x"])
+
+
 def build(choices: frozenset[str], size: str) -> EffectPlan:
-    lay = _layout(size)
-    cam = camera(size)
-    cam_args = camera_args(size)
-    hiz = "hiz" in choices
-    early_out = "no-earlyout" not in choices
-    defines = {"EARLY_OUT": int(early_out), "HIZ": int(hiz), "MAX_STEPS": MAX_STEPS[size],
-               "HIZ_LEVELS": HIZ_LEVELS}
-    steps = MAX_STEPS[size]
-    hiz_binding = Image("hiz", "hiz" if hiz else "depth_half")
-    passes = []
-    mask_shape = (lay["tiles_y"], lay["tiles_x"])
-    raw_shape = (lay["hh"], lay["hw"], 4)
-    if hiz:
-        atlas_w, atlas_h = hiz_atlas_shape(lay["hw"], lay["hh"], HIZ_LEVELS)
-        cells = hiz_cell_count(lay["hw"], lay["hh"], HIZ_LEVELS)
-        passes.append(PassSpec(
-            name="hiz", source=SOURCE, kernel="ssr_hiz", global_size=(-(-cells // 64) * 64,), local_size=(64,),
-            args=(Image("depth", "depth_half"), Buffer("atlas", "hiz", read_only=False)) + cam_args,
-            outputs=(Output("hiz", (atlas_h, atlas_w)),), defines=defines, tolerance=EXACT_TOL,
-            reference=lambda r: {"hiz": hiz_pyramid(r["depth_half"], HIZ_LEVELS)},
-            description="min/max depth pyramid, levels 1-5, one R32F atlas"))
-    mask_ref = functools.partial(mask_pass, cam=cam, max_steps=steps)
-    march_ref = functools.partial(raymarch_pass, cam=cam, max_steps=steps, early_out=early_out)
-    if "fused-lds" in choices:
-        passes.append(PassSpec(
-            name="mask_raymarch", source=SOURCE, kernel="ssr_mask_raymarch",
-            global_size=(lay["blocks_x"] * lay["blocks_y"] * 64,), local_size=(64,),
-            args=_images() + (hiz_binding, Buffer("jitter", "jitter"), Buffer("mask", "mask", read_only=False),
-                              Buffer("raw", "raw", read_only=False)) + cam_args + (Scalar("blocks_x", lay["blocks_x"], "int32"),),
-            outputs=(Output("mask", mask_shape, "uint8"), Output("raw", raw_shape)), defines=defines,
-            tolerance=MARCH_TOL, reference=lambda r: _fused_ref(r, mask_ref, march_ref),
-            description="mask rays into LDS, barrier, march the marked tiles of the 64x64 block"))
-    else:
-        passes.append(PassSpec(
-            name="mask", source=SOURCE, kernel="ssr_mask",
-            global_size=(lay["blocks_x"] * lay["blocks_y"] * 64,), local_size=(64,),
-            args=_images() + (Buffer("jitter", "jitter"), Buffer("mask", "mask", read_only=False)) + cam_args
-            + (Scalar("blocks_x", lay["blocks_x"], "int32"),),
-            outputs=(Output("mask", mask_shape, "uint8"),), defines=defines, tolerance=MASK_TOL,
-            reference=lambda r: {"mask": mask_ref(r)},
-            description="64 coarse jittered rays per 64x64 block (4x step, 4x tolerance), scatter-write 8x8 tiles"))
-        passes.append(PassSpec(
-            name="raymarch", source=SOURCE, kernel="ssr_raymarch",
-            global_size=(lay["tiles_x"] * 8, lay["tiles_y"] * 8), local_size=(8, 8),
-            args=_images() + (hiz_binding, Buffer("mask", "mask"), Buffer("raw", "raw", read_only=False)) + cam_args,
-            outputs=(Output("raw", raw_shape),), defines=defines, tolerance=MARCH_TOL,
-            reference=lambda r: {"raw": march_ref(r)},
-            description="steps of 2 half-res pixels, one half step to refine; 8x8 groups leave early on the mask"))
+    hiz, early_out = "hiz" in choices, "no-earlyout" not in choices
+    ctx = _Ctx(lay=_layout(size), cam=camera(size), cam_args=camera_args(size), steps=MAX_STEPS[size],
+               defines={"EARLY_OUT": int(early_out), "HIZ": int(hiz), "MAX_STEPS": MAX_STEPS[size],
+                        "HIZ_LEVELS": HIZ_LEVELS}, early_out=early_out, hiz=hiz)
+    passes = [_hiz_pass(ctx)] if hiz else []
+    passes += _fused_pass(ctx) if "fused-lds" in choices else _mask_and_march_passes(ctx)
+    passes += _blur_passes(ctx) + _full_res_passes(ctx)
+    return EffectPlan("ssr", "", size, scene(size), tuple(passes))
+
+
+def _hiz_pass(ctx: _Ctx) -> PassSpec:
+    lay = ctx.lay
+    atlas_w, atlas_h = hiz_atlas_shape(lay["hw"], lay["hh"], HIZ_LEVELS)
+    cells = hiz_cell_count(lay["hw"], lay["hh"], HIZ_LEVELS)
+    return PassSpec(
+        name="hiz", source=SOURCE, kernel="ssr_hiz", global_size=(-(-cells // 64) * 64,), local_size=(64,),
+        args=(Image("depth", "depth_half"), Buffer("atlas", "hiz", read_only=False)) + ctx.cam_args,
+        outputs=(Output("hiz", (atlas_h, atlas_w)),), defines=ctx.defines, tolerance=EXACT_TOL,
+        reference=lambda r: {"hiz": hiz_pyramid(r["depth_half"], HIZ_LEVELS)},
+        description="min/max depth pyramid, levels 1-5, one R32F atlas")
+
+
+def _refs(ctx: _Ctx):
+    return (functools.partial(mask_pass, cam=ctx.cam, max_steps=ctx.steps),
+            functools.partial(raymarch_pass, cam=ctx.cam, max_steps=ctx.steps, early_out=ctx.early_out))
+
+
+def _fused_pass(ctx: _Ctx) -> list[PassSpec]:
+    lay, (mask_ref, march_ref) = ctx.lay, _refs(ctx)
+    hiz_binding = Image("hiz", "hiz" if ctx.hiz else "depth_half")
+    return [PassSpec(
+        name="mask_raymarch", source=SOURCE, kernel="ssr_mask_raymarch",
+        global_size=(lay["blocks_x"] * lay["blocks_y"] * 64,), local_size=(64,),
+        args=_images() + (hiz_binding, Buffer("jitter", "jitter"), Buffer("mask", "mask", read_only=False),
+                          Buffer("raw", "raw", read_only=False)) + ctx.cam_args
+        + (Scalar("blocks_x", lay["blocks_x"], "int32"),),
+        outputs=(Output("mask", ctx.mask_shape, "uint8"), Output("raw", ctx.raw_shape)), defines=ctx.defines,
+        tolerance=MARCH_TOL, reference=lambda r: _fused_ref(r, mask_ref, march_ref),
+        description="mask rays into LDS, barrier, march the marked tiles of the 64x64 block")]
+
+
+def _mask_and_march_passes(ctx: _Ctx) -> list[PassSpec]:
+    lay, (mask_ref, march_ref) = ctx.lay, _refs(ctx)
+    hiz_binding = Image("hiz", "hiz" if ctx.hiz else "depth_half")    # linear: bound, never read
+    mask = PassSpec(
+        name="mask", source=SOURCE, kernel="ssr_mask",
+        global_size=(lay["blocks_x"] * lay["blocks_y"] * 64,), local_size=(64,),
+        args=_images() + (Buffer("jitter", "jitter"), Buffer("mask", "mask", read_only=False)) + ctx.cam_args
+        + (Scalar("blocks_x", lay["blocks_x"], "int32"),),
+        outputs=(Output("mask", ctx.mask_shape, "uint8"),), defines=ctx.defines, tolerance=MASK_TOL,
+        reference=lambda r: {"mask": mask_ref(r)},
+        description="64 coarse jittered rays per 64x64 block (4x step, 4x tolerance), scatter-write 8x8 tiles")
+    march = PassSpec(
+        name="raymarch", source=SOURCE, kernel="ssr_raymarch",
+        global_size=(lay["tiles_x"] * 8, lay["tiles_y"] * 8), local_size=(8, 8),
+        args=_images() + (hiz_binding, Buffer("mask", "mask"), Buffer("raw", "raw", read_only=False)) + ctx.cam_args,
+        outputs=(Output("raw", ctx.raw_shape),), defines=ctx.defines, tolerance=MARCH_TOL,
+        reference=lambda r: {"raw": march_ref(r)},
+        description="steps of 2 half-res pixels, one half step to refine; 8x8 groups leave early on the mask")
+    return [mask, march]
+
+
+def _blur_passes(ctx: _Ctx) -> list[PassSpec]:
+    lay, passes = ctx.lay, []
     for name, direction, src, dst in (("blur_h", (1, 0), "raw", "blur_h"), ("blur_v", (0, 1), "blur_h", "blurred")):
         passes.append(PassSpec(
             name=name, source=SOURCE, kernel="ssr_blur",
             global_size=(lay["tiles_x"] * 8, lay["tiles_y"] * 8), local_size=(8, 8),
             args=(Buffer("src", src), Buffer("dst", dst, read_only=False), Image("normal", "normal_half", "rgba32f"),
-                  Image("colour", "colour_half", "rgba32f"), Buffer("mask", "mask")) + cam_args
+                  Image("colour", "colour_half", "rgba32f"), Buffer("mask", "mask")) + ctx.cam_args
             + (Scalar("dir", list(direction), "int32"),),
-            outputs=(Output(dst, raw_shape),), defines=defines, tolerance=BLUR_TOL,
+            outputs=(Output(dst, ctx.raw_shape),), defines=ctx.defines, tolerance=BLUR_TOL,
             reference=functools.partial(_blur_ref, src=src, dst=dst, direction=direction),
             description="bilateral (gloss, availability) blur; holes inside the mask get a larger radius"))
+    return passes
+
+
+def _full_res_passes(ctx: _Ctx) -> list[PassSpec]:
+    lay = ctx.lay
     full_groups = (-(-lay["fw"] // 8) * 8, -(-lay["fh"] // 8) * 8)
-    passes.append(PassSpec(
+    upsample_pass = PassSpec(
         name="upsample", source=SOURCE, kernel="ssr_upsample", global_size=full_groups, local_size=(8, 8),
         args=(Buffer("half_refl", "blurred"), Image("half_colour", "colour_half", "rgba32f"),
               Image("full_colour", "colour_full", "rgba32f"), Buffer("full_refl", "refl_full", read_only=False))
-        + cam_args,
-        outputs=(Output("refl_full", (lay["fh"], lay["fw"], 4)),), defines=defines, tolerance=EXACT_TOL,
+        + ctx.cam_args,
+        outputs=(Output("refl_full", (lay["fh"], lay["fw"], 4)),), defines=ctx.defines, tolerance=EXACT_TOL,
         reference=lambda r: {"refl_full": upsample(r["blurred"], r["colour_half"], r["colour_full"])},
-        description="bilinear from half res, taps with mismatched reflectivity rejected"))
-    passes.append(PassSpec(
+        description="bilinear from half res, taps with mismatched reflectivity rejected")
+    composite_pass = PassSpec(
         name="composite", source=SOURCE, kernel="ssr_composite", global_size=full_groups, local_size=(8, 8),
         args=(Image("full_colour", "colour_full", "rgba32f"), Buffer("full_refl", "refl_full"),
-              Buffer("out", "final", read_only=False)) + cam_args,
-        outputs=(Output("final", (lay["fh"], lay["fw"], 4)),), defines=defines, tolerance=EXACT_TOL,
+              Buffer("out", "final", read_only=False)) + ctx.cam_args,
+        outputs=(Output("final", (lay["fh"], lay["fw"], 4)),), defines=ctx.defines, tolerance=EXACT_TOL,
         reference=lambda r: {"final": composite(r["colour_full"], r["refl_full"])},
-        description="scene colour blended with the reflection by reflectivity x availability"))
-    return EffectPlan("ssr", "", size, scene(size), tuple(passes))
+        description="scene colour blended with the reflection by reflectivity x availability")
+    return [upsample_pass, composite_pass]
 
 
 def _fused_ref(r, mask_ref, march_ref) -> dict[str, np.ndarray]:
