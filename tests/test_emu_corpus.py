@@ -1,5 +1,6 @@
 """The corpus: every OpenCL kernel in shaders/ (the launches in shaders/launches/*.toml that name a `source`, and
-every effect pass at --size small) emulated on ps4 (GFX7), hd7970 (GFX6) and r9-nano (GFX8) gives PoCL's results
+every effect pass at --size small) emulated on ps4 (GFX7), hd7970 (GFX6), r9-nano (GFX8) (and vega64, GFX9, for
+the kernels) gives PoCL's results
 (exact integers, the documented float bound; effect passes also within their declared tolerance)."""
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from gcnsim.paths import SHADERS_DIR
 
 pytestmark = [pytest.mark.toolchain, pytest.mark.pocl]
 TARGETS = ("ps4", "hd7970", "r9-nano")
+KERNEL_TARGETS = TARGETS + ("vega64",)       # GFX9 too for the small kernels (effect passes: by hand, see docs)
 LAUNCHES = sorted(p for p in (SHADERS_DIR / "launches").glob("*.toml") if "source" in tomllib.loads(p.read_text()))
 
 
@@ -31,7 +33,7 @@ def test_corpus_is_not_empty():
     assert len(LAUNCHES) >= 20
 
 
-@pytest.mark.parametrize("target", TARGETS)
+@pytest.mark.parametrize("target", KERNEL_TARGETS)
 @pytest.mark.parametrize("path", LAUNCHES, ids=lambda p: p.stem)
 def test_shader_kernels_match_pocl(path, target):
     doc = tomllib.loads(path.read_text())

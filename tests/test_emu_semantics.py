@@ -301,3 +301,17 @@ def test_scalar_ops_match_numpy_per_wave(a, b, op):
         assert np.array_equal(s.sgpr[2], np.asarray(value(a, b)).astype(np.uint32))
         if scc is not None:
             assert np.array_equal(s.scc, np.asarray(scc(a, b)).astype(np.uint32))
+
+
+def test_gfx9_add_has_no_carry_and_co_forms_do():
+    s = run_snippet("v_add_u32_e32 v2, v0, v1\nv_add_co_u32_e32 v3, vcc, v0, v1\nv_addc_co_u32_e32 v4, vcc, 0, 0, vcc",
+                    generation="gfx9", vgprs={0: 0xFFFFFFFF, 1: 2})
+    assert s.vgpr[2][0, 0] == 1 and s.vgpr[3][0, 0] == 1 and s.vgpr[4][0, 0] == 1
+
+
+def test_gfx9_global_load_with_saddr_and_negative_offset():
+    data = np.arange(64, dtype=np.uint32) + 100
+    probe = run_snippet("s_nop 0", buffers={"b": data})
+    s = run_snippet("v_lshlrev_b32_e32 v1, 2, v0\nglobal_load_dword v2, v1, s[0:1] offset:-4", generation="gfx9",
+                    buffers={"b": data}, vgprs={0: LANES + 1}, sgprs=_pointer_sgprs(probe.buffer_addresses["b"]))
+    assert np.array_equal(s.vgpr[2][0], data)

@@ -8,10 +8,12 @@ from pathlib import Path
 from gcnsim.paths import REPO_ROOT
 
 from .semantics import ROWS
+from .semantics_gfx9 import OVERRIDES
 
 DOC_PATH = REPO_ROOT / "docs" / "opcodes.md"
 _ORDER = ("SOP1", "SOP2", "SOPK", "SOPC", "SOPP", "SMRD", "SMEM", "VOP1", "VOP2", "VOP3", "VOPC", "MUBUF", "FLAT",
-          "DS", "MIMG")
+          "GLOBAL", "DS", "MIMG")
+_GENS = ("gfx6", "gfx7", "gfx8", "gfx9")
 
 
 def render_markdown() -> str:
@@ -21,7 +23,8 @@ def render_markdown() -> str:
              "Assembler suffixes `_e32`, `_e64` and `_sdwa` (GFX8 sub-dword selects) map to the same row; DPP is not "
              "implemented. An opcode missing here stops the emulation with an error naming it, the kernel and the "
              "line. Generations: where the opcode exists under this name (GFX6 = Southern Islands, GFX7 = Sea "
-             "Islands, GFX8 = Volcanic Islands).", ""]
+             "Islands, GFX8 = Volcanic Islands, GFX9 = Vega: checked against PoCL like the others, see "
+             "docs/emulator.md).", ""]
     by_encoding: dict[str, list] = {}
     for row in ROWS:
         by_encoding.setdefault(row.encoding, []).append(row)
@@ -29,15 +32,21 @@ def render_markdown() -> str:
     for encoding in sorted(by_encoding, key=lambda e: _ORDER.index(e) if e in _ORDER else len(_ORDER)):
         rows = sorted(by_encoding[encoding], key=lambda r: r.opcode)
         total += len(rows)
-        lines += [f"## {encoding} ({len(rows)})", "", "| opcode | gfx6 | gfx7 | gfx8 | semantics note |",
-                  "| --- | --- | --- | --- | --- |"]
-        for row in rows:
-            marks = " | ".join("x" if g in row.generations else "" for g in ("gfx6", "gfx7", "gfx8"))
-            lines.append(f"| `{row.opcode}` | {marks} | {row.note} |")
-        lines.append("")
+        lines += _table(f"{encoding} ({len(rows)})", rows)
+    changed = sorted(OVERRIDES.values(), key=lambda r: r.opcode)
+    lines += _table(f"GFX9: same name, new meaning ({len(changed)})", changed)
     lines.insert(2, f"{total} opcodes.")
     lines.insert(3, "")
     return "\n".join(lines)
+
+
+def _table(title: str, rows) -> list[str]:
+    lines = [f"## {title}", "", "| opcode | " + " | ".join(_GENS) + " | semantics note |",
+             "| --- | " + " | ".join("---" for _ in _GENS) + " | --- |"]
+    for row in rows:
+        marks = " | ".join("x" if g in row.generations else "" for g in _GENS)
+        lines.append(f"| `{row.opcode}` | {marks} | {row.note} |")
+    return lines + [""]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -58,9 +58,14 @@ def _mubuf_addresses(st: WaveState, ci: Compiled, vaddr_i: int) -> np.ndarray:
     return np.broadcast_to(address, (st.waves, 64))
 
 
-def _flat_addresses(st: WaveState, ci: Compiled, vaddr_i: int) -> np.ndarray:
-    address = st.read_v64(ci.srcs[vaddr_i].index)
-    return address + U64(int(ci.ins.modifiers.get("offset", 0) or 0))
+def _flat_addresses(st: WaveState, ci: Compiled, vaddr_i: int, saddr_i: int | None = None) -> np.ndarray:
+    """FLAT: 64-bit vaddr + offset. GLOBAL (GFX9) with an SGPR-pair saddr: saddr + 32-bit vaddr + signed offset."""
+    offset = np.int64(int(ci.ins.modifiers.get("offset", 0) or 0))
+    saddr = ci.srcs[saddr_i] if saddr_i is not None and saddr_i < len(ci.srcs) else None
+    if saddr is not None and not saddr.is_vgpr and saddr.count == 2 and saddr.index >= 0:
+        base = st.read_s64(saddr.index)[:, None].view(I64)
+        return (base + st.vgpr[ci.srcs[vaddr_i].index].astype(I64) + offset).view(U64)
+    return (st.read_v64(ci.srcs[vaddr_i].index).view(I64) + offset).view(U64)
 
 
 def _lanes(st: WaveState, addresses: np.ndarray):
@@ -121,7 +126,7 @@ def vmem_load(size_bytes: int, signed: bool = False, flat: bool = False):
         env = ci.env
         if not flat and _is_scratch(st, ci, 0):
             return _scratch_access(st, ci, size_bytes, True, 0, ci.dsts[0].index, signed)
-        addresses = _flat_addresses(st, ci, 0) if flat else _mubuf_addresses(st, ci, 0)
+        addresses = _flat_addresses(st, ci, 0, 1) if flat else _mubuf_addresses(st, ci, 0)
         mask, lanes, addr = _lanes(st, addresses)
         offsets = env.checked(ci, st, addr, size_bytes, "global", lanes)
         dst = ci.dsts[0].index
@@ -142,7 +147,7 @@ def vmem_store(size_bytes: int, flat: bool = False):
         if not flat and _is_scratch(st, ci, 1):
             return _scratch_access(st, ci, size_bytes, False, 1, ci.srcs[0].index)
         if flat:
-            addresses, data = _flat_addresses(st, ci, 0), ci.srcs[1].index
+            addresses, data = _flat_addresses(st, ci, 0, 2), ci.srcs[1].index
         else:
             addresses, data = _mubuf_addresses(st, ci, 1), ci.srcs[0].index
         mask, lanes, addr = _lanes(st, addresses)
@@ -162,8 +167,9 @@ def vmem_atomic(op: str, flat: bool = False):
         env = ci.env
         returns = bool(ci.ins.modifiers.get("glc"))
         if flat:
-            first = 1 if returns and len(ci.srcs) > 2 else 0
-            addresses, data = _flat_addresses(st, ci, first), ci.srcs[first + 1].index
+            n_srcs = len(ci.srcs) - (1 if flat == "global" else 0)     # GLOBAL: a trailing saddr (or off)
+            first = 1 if returns and n_srcs > 2 else 0
+            addresses, data = _flat_addresses(st, ci, first, first + 2), ci.srcs[first + 1].index
             ret = ci.srcs[0].index if first else None
         else:
             addresses, data = _mubuf_addresses(st, ci, 1), ci.srcs[0].index
@@ -188,8 +194,10 @@ def _lds_lanes(st: WaveState, ci: Compiled, offset: int, size_bytes: int):
     env = ci.env
     mask = st.lane_mask()
     address = st.vgpr[ci.srcs[0].index].astype(I64) + offset
-    in_range = address < st.sgpr[M0].astype(I64)[:, None]
-    use = mask & in_range
+    if env.generation == "gfx9":
+        use = mask                                     # GFX9 DS ignores M0
+    else:
+        use = mask & (address < st.sgpr[M0].astype(I64)[:, None])
     lanes = np.flatnonzero(use)
     addr = address.reshape(-1)[lanes]
     bad = (addr < 0) | (addr + size_bytes > env.lds_limit)

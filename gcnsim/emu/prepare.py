@@ -9,7 +9,7 @@ from gcnsim.isa.instruction import Instruction, Operand, Program
 from .compiled import Compiled, omod_of
 from .operands import SCRATCH_SYMBOLS, EmuSetupError, make_dst, make_src
 from .sdwa import wrap_sdwa
-from .semantics import TABLE
+from .semantics import lookup
 
 _SUFFIX = re.compile(r"_(e32|e64|sdwa|dpp)$")
 
@@ -30,7 +30,7 @@ def unsupported(program: Program, ins: Instruction, what: str) -> UnsupportedIns
 
 def prepare(program: Program, ins: Instruction, reloc) -> Compiled:
     opcode = base_opcode(ins.opcode)
-    sem = TABLE.get(opcode)
+    sem = lookup(opcode, program.generation or "gfx7")
     if sem is None:
         raise unsupported(program, ins, f"opcode {opcode}")
     ci = Compiled(ins=ins, sem=sem)

@@ -13,8 +13,8 @@ from . import ops_salu as S
 from . import ops_valu as V
 
 F32, F64, U32, U64, I32, I64 = np.float32, np.float64, np.uint32, np.uint64, np.int32, np.int64
-ALL = ("gfx6", "gfx7", "gfx8")
-G67, G78, G8 = ("gfx6", "gfx7"), ("gfx7", "gfx8"), ("gfx8",)
+ALL = ("gfx6", "gfx7", "gfx8", "gfx9")
+G67, G78, G8 = ("gfx6", "gfx7"), ("gfx7", "gfx8", "gfx9"), ("gfx8", "gfx9")
 
 
 @dataclass(frozen=True)
@@ -150,4 +150,12 @@ def _bfm(a, b, wide):
 
 from . import semantics_vector  # noqa: E402,F401  (VOP*, MUBUF, FLAT, DS rows: same table, second file)
 
+from . import semantics_gfx9  # noqa: E402  (GFX9 additions and changed meanings)
+
 TABLE: dict[str, Sem] = {row.opcode: row for row in ROWS}
+GENERATION_OVERRIDES: dict[str, dict[str, Sem]] = {"gfx9": semantics_gfx9.OVERRIDES}
+
+
+def lookup(opcode: str, generation: str) -> Sem | None:
+    """The row for `opcode` in code of `generation` (a generation's own meaning first)."""
+    return GENERATION_OVERRIDES.get(generation, {}).get(opcode) or TABLE.get(opcode)

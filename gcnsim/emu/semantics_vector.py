@@ -115,15 +115,16 @@ _add("VOP1", "v_fract_f64", V.f64(lambda a: np.minimum(a - np.floor(a), 0.999999
 
 # ---- VOP2 / VOP3 integer -------------------------------------------------------------------------------------
 for name in ("v_add_i32", "v_add_u32"):
-    _add("VOP2", name, V.carry_op("add"), dsts=2, generations=G67 if "i32" in name else G8,
+    _add("VOP2", name, V.carry_op("add"), dsts=2, generations=G67 if "i32" in name else ("gfx8",),
          note="carry out to VCC / the SGPR pair")
 for name in ("v_sub_i32", "v_sub_u32"):
-    _add("VOP2", name, V.carry_op("sub"), dsts=2, generations=G67 if "i32" in name else G8)
+    _add("VOP2", name, V.carry_op("sub"), dsts=2, generations=G67 if "i32" in name else ("gfx8",))
 for name in ("v_subrev_i32", "v_subrev_u32"):
-    _add("VOP2", name, V.carry_op("subrev"), dsts=2, generations=G67 if "i32" in name else G8)
-_add("VOP2", "v_addc_u32", V.carry_op("addc"), dsts=2, note="src0 + src1 + carry-in mask")
-_add("VOP2", "v_subb_u32", V.carry_op("subb"), dsts=2)
-_add("VOP2", "v_subbrev_u32", V.carry_op("subbrev"), dsts=2)
+    _add("VOP2", name, V.carry_op("subrev"), dsts=2, generations=G67 if "i32" in name else ("gfx8",))
+G678 = ("gfx6", "gfx7", "gfx8")
+_add("VOP2", "v_addc_u32", V.carry_op("addc"), dsts=2, generations=G678, note="src0 + src1 + carry-in mask")
+_add("VOP2", "v_subb_u32", V.carry_op("subb"), dsts=2, generations=G678)
+_add("VOP2", "v_subbrev_u32", V.carry_op("subbrev"), dsts=2, generations=G678)
 _add("VOP2", "v_and_b32", V.u32op(lambda a, b: a & b, 2))
 _add("VOP2", "v_or_b32", V.u32op(lambda a, b: a | b, 2))
 _add("VOP2", "v_xor_b32", V.u32op(lambda a, b: a ^ b, 2))
