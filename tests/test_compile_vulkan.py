@@ -224,6 +224,12 @@ def test_cache_hit_and_deterministic_records():
     assert first.lds_bytes == 256 * 16 and first.reqd_work_group_size == (256, 1, 1)
 
 
+def test_fresh_compiles_are_deterministic(monkeypatch):
+    monkeypatch.setenv("GCNSIM_NO_CACHE", "1")
+    first, second = (one(STARTER / "image_load.comp", "ps4") for _ in range(2))
+    assert first == second and "$TMP/shader.spv" in first.command[0]
+
+
 def test_every_starter_isa_line_parses():
     parser = pytest.importorskip("gcnsim.isa.parser")
     for path in ("raymarch.comp", "lds_reduce_64.comp", "image_load.comp", "vgpr_live_36.comp"):
