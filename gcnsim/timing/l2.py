@@ -37,14 +37,23 @@ class L2:
             sl.pool_of.pop(victim, self.pools["main"]).write(t, self.line_bytes)
 
     def read(self, line: int, t: float, pool: MemoryPool) -> float:
-        """Time the line is back at the requesting L1."""
+        """Time the line is back at the requesting L1. (Slot, lookup, eviction and the pool transfer inlined:
+        this runs once per L1 miss.)"""
         self.read_bytes += self.line_bytes
-        sl, start = self._slot(line, t)
+        sl = self.slices[line % len(self.slices)]
+        start = t if t > sl.free_at else sl.free_at
+        sl.free_at = start + self.cycles_per_line
         hit, victim = sl.cache.access(line)
-        self._evict(sl, victim, start)
+        if victim is not None:
+            sl.pool_of.pop(victim, self.pools["main"]).write(start, self.line_bytes)
         if hit:
             return start + self.latency_cycles
-        return pool.read(start, self.line_bytes) + self.latency_cycles
+        pool.read_bytes += self.line_bytes
+        begin = start if start > pool.free_at else pool.free_at
+        duration = self.line_bytes / pool.bytes_per_clock
+        pool.free_at = begin + duration
+        pool.busy_cycles += duration
+        return pool.free_at + pool.latency_cycles + self.latency_cycles
 
     def write(self, line: int, t: float, pool: MemoryPool) -> float:
         """A store (or atomic) at the L2; returns its acknowledgement time (when vmcnt counts it done)."""

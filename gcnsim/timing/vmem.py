@@ -66,16 +66,22 @@ class VectorMemory:
         done = t + busy + self.l1_latency
         step = self.l1_cycles_per_line
         l1, l2 = self.l1, self.l2
-        for i, line in enumerate(lines):
-            t_line = t + i * step + self.l1_latency
-            if store:
+        t_line = t + self.l1_latency
+        if store:
+            for line in lines:
                 l1.invalidate(line)     # write-through, no allocate
                 ready = l2.write(line, t_line, pool)
-            else:
-                hit, _ = l1.access(line)
-                ready = t_line if hit else l2.read(line, t_line, pool)
-            if ready > done:
-                done = ready
+                if ready > done:
+                    done = ready
+                t_line += step
+        else:
+            access, read = l1.access, l2.read
+            for line in lines:
+                if not access(line)[0]:
+                    ready = read(line, t_line, pool)
+                    if ready > done:
+                        done = ready
+                t_line += step
         return math.ceil(done)
 
     def invalidate(self) -> None:
