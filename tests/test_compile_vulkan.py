@@ -73,7 +73,11 @@ def test_aco_and_llvm_on_gfx8_both_give_their_own_disassembly():
 
 
 def _listed_code_bytes(isa_text: str) -> int:
-    return 4 * sum(len(line.split(";")[1].split()) for line in isa_text.splitlines() if ";" in line)
+    """Bytes of the encodings printed after the instructions (not ACO's constant data, not comments)."""
+    rows = [line.split(";", 1) for line in isa_text.splitlines() if ";" in line]
+    return 4 * sum(len(hexwords.split()) for text, hexwords in rows
+                   if text.strip() and not text.strip().startswith(".") and
+                   all(len(w) == 8 for w in hexwords.split()))
 
 
 def test_gfx7_aco_code_is_decoded_by_the_clrxdisasm_stand_in():
@@ -222,6 +226,19 @@ def test_cache_hit_and_deterministic_records():
     again = one(STARTER / "lds_reduce_256.comp", "r9-nano")
     assert cache.stats["hits"] == hits + 1 and again == first
     assert first.lds_bytes == 256 * 16 and first.reqd_work_group_size == (256, 1, 1)
+
+
+def test_aco_constant_data_becomes_long_directives(tmp_path):
+    src = tmp_path / "table.comp"
+    src.write_text("#version 450\nlayout(local_size_x = 64) in;\nlayout(binding = 0) buffer D { float d[]; };\n"
+                   "const float t[16] = float[16](1.0, 2.5, 3.25, 4.0, 5.5, 6.0, 7.75, 8.0, 9.0, 10.5, 11.0, 12.0,"
+                   " 13.5, 14.0, 15.25, 16.0);\nvoid main() { uint i = gl_GlobalInvocationID.x;"
+                   " d[i] = t[uint(d[i]) & 15u] * 3.0; }\n")
+    k = one(src, "r9-nano")
+    assert "\t.long 0x3f800000, 0x40200000" in k.isa_text and "/*" not in k.isa_text
+    assert _listed_code_bytes(k.isa_text) == k.code_bytes          # "Code size" excludes the constant data
+    parser = pytest.importorskip("gcnsim.isa.parser")
+    assert parser.program_from_kernel(k).instructions
 
 
 def test_fresh_compiles_are_deterministic(monkeypatch):

@@ -416,12 +416,25 @@ def _assembly(exe: dict, compiler: str, family: str, generation: str) -> tuple[s
 
 
 _LOCAL_LABEL_USE = re.compile(r"(?<=[\s,])\.L(BB\d+_\d+)\b")
+_ACO_DATA = re.compile(r"^\[(\d+)\]((?:\s+[0-9a-f]{8})+)\s*$")
+
+
+def _clean_line(line: str) -> str:
+    """ACO appends constant data as `/* constant data */` and `[000032] 41100000 ...` lines: they become a `;`
+    comment and `.long` directives (the data follows the code; s_getpc_b64-relative loads read it)."""
+    line = _LOCAL_LABEL_USE.sub(r"\1", line.rstrip())
+    if line.strip() == "/* constant data */":
+        return "; constant data (ACO), placed right after the code:"
+    data = _ACO_DATA.match(line)
+    if data:
+        return f"\t.long {', '.join('0x' + w for w in data.group(2).split())}   ; byte {int(data.group(1))}"
+    return line
 
 
 def _clean_assembly(text: str) -> str:
     """RADV's text, minus blank trailing lines; encodings stay as `;` comments. RADV's LLVM text defines labels
     as `BB0_2:` but branches to `.LBB0_2`: the branches are renamed to the labels as printed."""
-    lines = [_LOCAL_LABEL_USE.sub(r"\1", line.rstrip()) for line in text.splitlines()]
+    lines = [_clean_line(line) for line in text.splitlines()]
     while lines and not lines[-1]:
         lines.pop()
     return "\n".join(lines) + "\n" if lines else ""
