@@ -9,6 +9,13 @@ from .state import WaveState
 from .trace import MemoryAccess, WaveTrace
 
 
+def _slices(values: np.ndarray, sizes: np.ndarray) -> list[np.ndarray]:
+    """Consecutive views of `values` with the given lengths (np.split is slow for thousands of pieces)."""
+    ends = np.cumsum(sizes).tolist()
+    starts = [0] + ends[:-1]
+    return [values[a:b] for a, b in zip(starts, ends)]
+
+
 class Recorder:
     def __init__(self, waves: int, memory: FlatMemory):
         self.waves = waves
@@ -33,9 +40,10 @@ class Recorder:
 
     def vector(self, st: WaveState, mask: np.ndarray, addresses: np.ndarray, size_bytes: int, space: str) -> None:
         ids = self._current
-        addr = np.broadcast_to(addresses, (st.waves, 64))[ids]
-        self.memory_records.append((ids, self._positions, mask[ids].copy(), np.asarray(addr, dtype=np.uint64).copy(),
-                                    size_bytes, space))
+        addr = np.broadcast_to(addresses, (st.waves, 64))
+        addr = addr if ids is self._all else addr[ids]
+        rows = mask.copy() if ids is self._all else mask[ids]
+        self.memory_records.append((ids, self._positions, rows, np.asarray(addr, dtype=np.uint64), size_bytes, space))
 
     def scalar(self, waves: np.ndarray, addresses: np.ndarray, size_bytes: int) -> None:
         ids = self._current
@@ -57,9 +65,8 @@ class Recorder:
             pcs = np.repeat(np.array(self.pcs, dtype=np.int32), [len(w) for w in self.wave_ids])
             counts = np.concatenate(self.exec_counts).astype(np.uint8)
             order = np.argsort(ids, kind="stable")
-            splits = np.cumsum(np.bincount(ids, minlength=self.waves))[:-1]
-            per_wave_pcs = np.split(pcs[order], splits)
-            per_wave_counts = np.split(counts[order], splits)
+            per_wave_pcs = _slices(pcs[order], np.bincount(ids, minlength=self.waves))
+            per_wave_counts = _slices(counts[order], np.bincount(ids, minlength=self.waves))
         else:
             per_wave_pcs = [np.zeros(0, np.int32)] * self.waves
             per_wave_counts = [np.zeros(0, np.uint8)] * self.waves
@@ -67,9 +74,9 @@ class Recorder:
         for ids, positions, mask, addr, size_bytes, space in self.memory_records:
             names = self._buffer_names(addr, mask) if space != "lds" else [""] * len(ids)
             rows, lanes = np.nonzero(mask)
-            cuts = np.cumsum(np.bincount(rows, minlength=len(ids)))[:-1]
-            lane_lists = np.split(lanes.astype(np.uint8), cuts)
-            addr_lists = np.split(addr[rows, lanes], cuts)
+            sizes = np.bincount(rows, minlength=len(ids))
+            lane_lists = _slices(lanes.astype(np.uint8), sizes)
+            addr_lists = _slices(addr[rows, lanes], sizes)
             for row, wave in enumerate(ids.tolist()):
                 memory[wave][int(positions[row])] = MemoryAccess(
                     addresses=addr_lists[row], lanes=lane_lists[row], bytes_per_lane=size_bytes, space=space,
