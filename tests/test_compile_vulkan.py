@@ -241,6 +241,12 @@ def test_aco_constant_data_becomes_long_directives(tmp_path):
     assert parser.program_from_kernel(k).instructions
 
 
+def test_aco_repeat_folding_is_unfolded():
+    text = "BB0:\n\ts_nop 0   ; bf800000\n\t(then repeated 2 times)\n\ts_endpgm   ; bf810000\n"
+    assert vulkan._clean_assembly(text).splitlines() == [
+        "BB0:", "\ts_nop 0   ; bf800000", "\ts_nop 0   ; bf800000", "\ts_nop 0   ; bf800000", "\ts_endpgm   ; bf810000"]
+
+
 def test_fresh_compiles_are_deterministic(monkeypatch):
     monkeypatch.setenv("GCNSIM_NO_CACHE", "1")
     first, second = (one(STARTER / "image_load.comp", "ps4") for _ in range(2))

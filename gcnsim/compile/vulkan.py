@@ -416,6 +416,7 @@ def _assembly(exe: dict, compiler: str, family: str, generation: str) -> tuple[s
 
 
 _LOCAL_LABEL_USE = re.compile(r"(?<=[\s,])\.L(BB\d+_\d+)\b")
+_REPEATED = re.compile(r"^\s*\(then repeated (\d+) times\)\s*$")
 _ACO_DATA = re.compile(r"^\[(\d+)\]((?:\s+[0-9a-f]{8})+)\s*$")
 
 
@@ -434,7 +435,13 @@ def _clean_line(line: str) -> str:
 def _clean_assembly(text: str) -> str:
     """RADV's text, minus blank trailing lines; encodings stay as `;` comments. RADV's LLVM text defines labels
     as `BB0_2:` but branches to `.LBB0_2`: the branches are renamed to the labels as printed."""
-    lines = [_clean_line(line) for line in text.splitlines()]
+    lines: list[str] = []
+    for line in text.splitlines():
+        repeat = _REPEATED.match(line)
+        if repeat and lines:   # ACO (GFX8+) folds runs of identical instructions: unfold them for the parser
+            lines += [lines[-1]] * int(repeat.group(1))
+        else:
+            lines.append(_clean_line(line))
     while lines and not lines[-1]:
         lines.pop()
     return "\n".join(lines) + "\n" if lines else ""
