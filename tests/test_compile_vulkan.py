@@ -10,6 +10,8 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gcnsim.compile import cache, vulkan
 from gcnsim.compile.vulkan import compile_vulkan
@@ -239,6 +241,24 @@ def test_aco_constant_data_becomes_long_directives(tmp_path):
     assert _listed_code_bytes(k.isa_text) == k.code_bytes          # "Code size" excludes the constant data
     parser = pytest.importorskip("gcnsim.isa.parser")
     assert parser.program_from_kernel(k).instructions
+
+
+_LINE = st.one_of(
+    st.builds(lambda w, n: f"s_load_dwordx{w} s[{n}:{n + w - 1}], s[2:3], 0x0", st.sampled_from([4, 8, 16]),
+              st.integers(0, 80)),
+    st.builds(lambda a, b: f"image_sample v0, v1, s[{a}:{a + 7}], s[{b}:{b + 3}] dmask:0xf", st.integers(0, 90),
+              st.integers(0, 96)),
+    st.builds(lambda a: f"buffer_load_dword v0, v1, s[{a}:{a + 3}], 0 offen", st.integers(0, 96)),
+    st.builds(lambda d, r: f"s_mov_b64 s[{d}:{d + 1}], s[{r}:{r + 1}]", st.integers(0, 98), st.integers(0, 98)),
+    st.just("v_add_f32_e32 v0, v1, v2"))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(_LINE, max_size=40))
+def test_loaded_descriptor_sgprs_add_up_to_every_loaded_sgpr(lines):
+    counts = vulkan._loaded_descriptors("\n".join(lines))
+    loaded = sum(int(line.split("x")[1].split()[0]) for line in lines if line.startswith("s_load"))
+    assert sum(counts.values()) == loaded and min(counts.values()) >= 0
 
 
 def test_aco_repeat_folding_is_unfolded():
