@@ -97,14 +97,7 @@ def emulate(kernel: CompiledKernel, launch: Launch, program: Program | None = No
             traces.extend(env.recorder.wave_traces(wave_ids, waves_per_group))
         if progress is not None:
             progress(min(first + per_batch, total_groups), total_groups)
-    outputs = {}
-    for arg in launch.args:
-        if isinstance(arg, BufferArg):
-            raw = run.memory.read_back(run.buffer_allocs[arg.name])
-            outputs[arg.name] = raw.view(arg.data.dtype).reshape(arg.data.shape).copy()
-        elif isinstance(arg, ImageArg) and arg.access != "read_only":
-            raw = run.memory.read_back(run.buffer_allocs[arg.name])
-            outputs[arg.name] = raw.view(arg.data.dtype).reshape(arg.data.shape).copy()
+    outputs = _outputs(run, launch)
     trace = None
     if record:
         trace = DispatchTrace(kernel=kernel.name, global_size=tuple(launch.global_size),
@@ -114,6 +107,16 @@ def emulate(kernel: CompiledKernel, launch: Launch, program: Program | None = No
                               buffer_ranges={n: (a.base, a.size_bytes) for n, a in run.buffer_allocs.items()})
     return EmulationResult(outputs=outputs, trace=trace, wave_instructions=executed,
                            waves=total_groups * waves_per_group, seconds=time.perf_counter() - started)
+
+
+def _outputs(run: _Run, launch: Launch) -> dict:
+    """Final contents of every buffer and every written image."""
+    outputs = {}
+    for arg in launch.args:
+        if isinstance(arg, BufferArg) or (isinstance(arg, ImageArg) and arg.access != "read_only"):
+            raw = run.memory.read_back(run.buffer_allocs[arg.name])
+            outputs[arg.name] = raw.view(arg.data.dtype).reshape(arg.data.shape).copy()
+    return outputs
 
 
 def _padded(values) -> tuple[int, int, int]:
