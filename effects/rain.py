@@ -5,6 +5,8 @@ drop into 6 splash drops that die quickly; occluders from the rain map kill drop
 written to a vertex buffer, with or without frustum culling). The state is carried from frame to frame; frame 0
 starts from a warmed-up population. Kernels: shaders/rain/rain.cl.
 
+The camera walks down the alley and crosses a cluster border at frame 3: slot group g owns the cells congruent to
+(g % 3, g / 3) mod 3, so the clusters re-centre by wrapping drops 48 m, never by moving slots.
 Pass names: frame 0's passes are `spawn`, `update`, `expand`; frame k > 0's are `spawn@k`, `update@k`, `expand@k`.
 Slots are fixed (drop i owns splash slots 6i..6i+5), so there are no atomics and the outputs are deterministic.
 """
@@ -25,7 +27,9 @@ CLUSTER_M, TOP_M, SPAWN_BAND_M, MAP_TEXEL_M = 16.0, 20.0, 2.0, 0.25
 SPLASHES, SPLASH_LIFE_S, SPLASH_SPEED, SPLASH_MASS = 6, 0.2, 1.4, 0.3
 DRAG, THICKNESS_M, DROP_WIDTH_M, SPLASH_WIDTH_M, STREAK_S = 0.6, 0.5, 0.01, 0.03, 0.016
 WIND = (1.5, 0.0, 0.8, 0.0)
-SPAWN_RATE, DT_S, NEAR_M, FAR_M = 0.5, 1.0 / 30.0, 0.1, 200.0
+SPAWN_RATE, DT_S, NEAR_M, FAR_M, DRIFT_M = 0.5, 1.0 / 30.0, 0.1, 200.0, 6.0
+# The camera walks down the alley and crosses a cluster border (z = 16 m) at frame 3: the clusters re-centre.
+CAMERA_START_Z_M, CAMERA_SPEED_MPS = 15.6, 4.0
 COS60 = np.array([1.0, 0.5, -0.5, -1.0, -0.5, 0.5], F32)
 SIN60 = np.array([0.0, 0.8660254, 0.8660254, 0.0, -0.8660254, -0.8660254], F32)
 
@@ -41,21 +45,33 @@ UPDATE_TOL = Tolerance(max_abs=1e-5, max_rel=1e-5, max_bad_fraction=0.001)  # a 
 
 
 # ---------------------------------------------------------------- scene: camera, depth, rain map, warm state
-def camera() -> dict[str, np.ndarray]:
+def eye(frame: int = 0) -> np.ndarray:
+    return np.array([ssr.CAMERA_POS_M[0], ssr.CAMERA_POS_M[1],
+                     CAMERA_START_Z_M + CAMERA_SPEED_MPS * DT_S * frame])
+
+
+def camera(frame: int = 0) -> dict[str, np.ndarray]:
     pitch = np.radians(ssr.CAMERA_PITCH_DEG)
     tan_y = np.tan(np.radians(ssr.CAMERA["fov_y_deg"]) / 2)
-    return {"eye": np.append(ssr.CAMERA_POS_M, 0.0).astype(F32), "right": np.array([1, 0, 0, 0], F32),
+    return {"eye": np.append(eye(frame), 0.0).astype(F32), "right": np.array([1, 0, 0, 0], F32),
             "up": np.array([0, np.cos(pitch), np.sin(pitch), 0], F32),
             "fwd": np.array([0, -np.sin(pitch), np.cos(pitch), 0], F32), "tan_y": F32(tan_y)}
 
 
-def camera_cell() -> np.ndarray:
-    return np.floor(ssr.CAMERA_POS_M[[0, 2]] / CLUSTER_M).astype(F32)
+def camera_cell(frame: int = 0) -> np.ndarray:
+    return np.floor(eye(frame)[[0, 2]] / CLUSTER_M).astype(F32)
 
 
-def rain_map() -> np.ndarray:
+def cluster_origin(cluster: np.ndarray, cell: np.ndarray) -> np.ndarray:
+    """(x, z) corner of the cell that slot group `cluster` owns around camera cell `cell` (kernel: cluster_origin)."""
+    base = cell.astype(np.int64) - 1
+    want = np.stack([cluster % 3, cluster // 3], -1)
+    return ((base + (want - base) % 3) * CLUSTER_M).astype(F32)
+
+
+def rain_map(frame: int = 0) -> np.ndarray:
     """Top-down height of the highest occluder over the 3x3 clusters (what a rain-map depth render gives)."""
-    origin = (camera_cell() - 1) * CLUSTER_M
+    origin = (camera_cell(frame) - 1) * CLUSTER_M
     n = int(3 * CLUSTER_M / MAP_TEXEL_M)
     x = origin[0] + (np.arange(n) + 0.5) * MAP_TEXEL_M
     z = origin[1] + (np.arange(n) + 0.5) * MAP_TEXEL_M
@@ -78,26 +94,29 @@ def scene(size: str) -> dict[str, np.ndarray]:
     drops = 9 * cfg["per_cluster"]
     rng = np.random.default_rng(1807)
     randoms = rng.random((cfg["randoms"], 4)).astype(F32)
-    occ = rain_map()
-    origin = (camera_cell() - 1) * CLUSTER_M
+    occ = rain_map(0)
+    origin = (camera_cell(0) - 1) * CLUSTER_M
     # Warm start: the population a few seconds into the shower, drops spread through each cluster's volume.
-    cluster = np.arange(drops) // cfg["per_cluster"]
-    x = origin[0] + (cluster % 3 + rng.random(drops)) * CLUSTER_M
-    z = origin[1] + (cluster // 3 + rng.random(drops)) * CLUSTER_M
+    corner = cluster_origin(np.arange(drops) // cfg["per_cluster"], camera_cell(0))
+    x = corner[:, 0] + rng.random(drops) * CLUSTER_M
+    z = corner[:, 1] + rng.random(drops) * CLUSTER_M
     ground = occ[((z - origin[1]) / MAP_TEXEL_M).astype(int), ((x - origin[0]) / MAP_TEXEL_M).astype(int)]
     y = ground + 0.2 + rng.random(drops) * (TOP_M - ground - 0.2)
     alive = (rng.random(drops) < 0.85) & (ground < TOP_M - 1)
     pos = np.stack([x, y, z, alive.astype(float)], -1) * alive[:, None]
     vel = np.stack([np.full(drops, WIND[0]), -7.0 - rng.random(drops), np.full(drops, WIND[2]),
                     0.8 + 0.4 * rng.random(drops)], -1)
+    per_frame = {}
+    for frame in range(cfg["frames"]):
+        per_frame[f"rain_map@{frame}"] = rain_map(frame)
+        per_frame[f"depth@{frame}"] = ssr.render_alley(width, height, ssr.CAMERA["fov_y_deg"], eye(frame))["depth"]
     return {"drops_pos": pos.astype(F32), "drops_vel": vel.astype(F32),
             "splash_pos": np.zeros((drops * SPLASHES, 4), F32), "splash_vel": np.zeros((drops * SPLASHES, 4), F32),
-            "randoms": randoms, "rain_map": occ,
-            "depth": ssr.render_alley(width, height, ssr.CAMERA["fov_y_deg"])["depth"]}
+            "randoms": randoms, **per_frame}
 
 
-def _camera_args(size: str) -> tuple[Scalar, ...]:
-    cam = camera()
+def _camera_args(size: str, frame: int) -> tuple[Scalar, ...]:
+    cam = camera(frame)
     width, height = SIZES[size]["screen"]
     tan = [cam["tan_y"] * width / height, cam["tan_y"], NEAR_M, FAR_M]
     return (Scalar("eye", cam["eye"]), Scalar("right", cam["right"]), Scalar("up", cam["up"]),
@@ -105,7 +124,7 @@ def _camera_args(size: str) -> tuple[Scalar, ...]:
 
 
 def _tan(size: str) -> np.ndarray:
-    return np.asarray(_camera_args(size)[4].value, F32)
+    return np.asarray(_camera_args(size, 0)[4].value, F32)
 
 
 # ---------------------------------------------------------------- numpy references (float32, kernel order)
@@ -121,13 +140,13 @@ def spawn_reference(r, frame: int, per_cluster: int) -> dict[str, np.ndarray]:
     i = np.nonzero(pos[:, 3] <= 0)[0]
     q = rnd[(i * 7 + frame * 131) % len(rnd)]
     i, q = i[q[:, 3] < F32(SPAWN_RATE)], q[q[:, 3] < F32(SPAWN_RATE)]
-    cluster = i // per_cluster
-    origin = (camera_cell() - F32(1)) * F32(CLUSTER_M)
-    x = origin[0] + ((cluster % 3).astype(F32) + q[:, 0]) * F32(CLUSTER_M)
-    z = origin[1] + ((cluster // 3).astype(F32) + q[:, 1]) * F32(CLUSTER_M)
+    origin = (camera_cell(frame) - F32(1)) * F32(CLUSTER_M)
+    corner = cluster_origin(i // per_cluster, camera_cell(frame))
+    x = corner[:, 0] + q[:, 0] * F32(CLUSTER_M)
+    z = corner[:, 1] + q[:, 1] * F32(CLUSTER_M)
     y = F32(TOP_M) - q[:, 2] * F32(SPAWN_BAND_M)
     span_end = F32(3 * CLUSTER_M - MAP_TEXEL_M)
-    free = _occluder(r["rain_map"], origin, np.minimum(x, origin[0] + span_end),
+    free = _occluder(r[f"rain_map@{frame}"], origin, np.minimum(x, origin[0] + span_end),
                      np.minimum(z, origin[1] + span_end)) < y
     i, q, x, y, z = i[free], q[free], x[free], y[free], z[free]
     pos[i] = np.stack([x, y, z, np.ones_like(x)], -1)
@@ -165,23 +184,25 @@ def update_reference(r, frame: int, size: str) -> dict[str, np.ndarray]:
     v[:, 0] = v[:, 0] + (wind[0] - v[:, 0]) * drag * dt
     v[:, 1] = v[:, 1] + ((wind[1] - v[:, 1]) * drag - F32(9.81)) * dt
     v[:, 2] = v[:, 2] + (wind[2] - v[:, 2]) * drag * dt
-    origin = (camera_cell() - F32(1)) * F32(CLUSTER_M)
+    origin = (camera_cell(frame) - F32(1)) * F32(CLUSTER_M)
     p[:, :3] = p[:, :3] + v[:, :3] * dt
     span = F32(3 * CLUSTER_M)
-    for axis, o in ((0, origin[0]), (2, origin[1])):
-        p[:, axis] = np.where(p[:, axis] < o, p[:, axis] + span, p[:, axis])
-        p[:, axis] = np.where(p[:, axis] >= o + span, p[:, axis] - span, p[:, axis])
+    corner = cluster_origin(i // SIZES[size]["per_cluster"], camera_cell(frame))
+    for axis, c in ((0, corner[:, 0]), (2, corner[:, 1])):
+        centre = c + F32(0.5 * CLUSTER_M)
+        p[:, axis] = np.where(p[:, axis] < centre - F32(0.5) * span, p[:, axis] + span, p[:, axis])
+        p[:, axis] = np.where(p[:, axis] >= centre + F32(0.5) * span, p[:, axis] - span, p[:, axis])
     vel[i] = v
-    hit, scene_z, c = _depth_collision(r["depth"], p[:, :3], size)
-    under = ~hit & (p[:, 1] < _occluder(r["rain_map"], origin, p[:, 0], p[:, 2]))
+    hit, scene_z, c = _depth_collision(r[f"depth@{frame}"], p[:, :3], size, frame)
+    under = ~hit & (p[:, 1] < _occluder(r[f"rain_map@{frame}"], origin, p[:, 0], p[:, 2]))
     p[under] = 0
     pos[i] = p
     _spawn_splashes(pos, spos, svel, i[hit], p[hit], scene_z[hit], c[hit], r["randoms"], frame)
     return {"drops_pos": pos, "drops_vel": vel, "splash_pos": spos, "splash_vel": svel}
 
 
-def _depth_collision(depth, p, size):
-    cam, tan = camera(), _tan(size)
+def _depth_collision(depth, p, size, frame):
+    cam, tan = camera(frame), _tan(size)
     height, width = depth.shape
     c = _to_view(p, cam)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -196,8 +217,8 @@ def _depth_collision(depth, p, size):
 
 
 def _spawn_splashes(pos, spos, svel, idx, p, scene_z, c, rnd, frame):
-    eye = camera()["eye"][:3]
-    at = eye + (p[:, :3] - eye) * (scene_z / c[:, 2])[:, None]
+    eye_m = camera(frame)["eye"][:3]
+    at = eye_m + (p[:, :3] - eye_m) * (scene_z / c[:, 2])[:, None]
     q = rnd[(idx * 13 + frame * 71 + 5) % len(rnd)]
     cs = q[:, 0] * F32(2) - F32(1)
     sn = np.sqrt(F32(1) - cs * cs)
@@ -219,8 +240,8 @@ def _sphere_visible(c, radius, tan):
         (np.abs(c[:, 1]) - c[:, 2] * tan[1] <= radius * ky)
 
 
-def expand_reference(r, size: str, cull: bool, per_cluster: int) -> np.ndarray:
-    cam, tan = camera(), _tan(size)
+def expand_reference(r, size: str, cull: bool, per_cluster: int, frame: int) -> np.ndarray:
+    cam, tan = camera(frame), _tan(size)
     drops = len(r["drops_pos"])
     pos = np.concatenate([r["drops_pos"], r["splash_pos"]])
     vel = np.concatenate([r["drops_vel"], r["splash_vel"]])
@@ -231,11 +252,10 @@ def expand_reference(r, size: str, cull: bool, per_cluster: int) -> np.ndarray:
     streak = vel[:, :3] * F32(STREAK_S)
     width = np.where(splash, F32(SPLASH_WIDTH_M), F32(DROP_WIDTH_M))
     if cull:
-        origin = (camera_cell() - F32(1)) * F32(CLUSTER_M)
-        centre = np.stack([origin[0] + ((cluster % 3).astype(F32) + F32(0.5)) * F32(CLUSTER_M),
-                           np.full(len(g), F32(0.5 * TOP_M)),
-                           origin[1] + ((cluster // 3).astype(F32) + F32(0.5)) * F32(CLUSTER_M)], -1)
-        radius = F32(0.5) * np.sqrt(F32(2 * CLUSTER_M * CLUSTER_M + TOP_M * TOP_M)) + F32(1)
+        corner = cluster_origin(cluster, camera_cell(frame))
+        centre = np.stack([corner[:, 0] + F32(0.5 * CLUSTER_M), np.full(len(g), F32(0.5 * TOP_M)),
+                           corner[:, 1] + F32(0.5 * CLUSTER_M)], -1)
+        radius = F32(0.5) * np.sqrt(F32(2 * CLUSTER_M * CLUSTER_M + TOP_M * TOP_M)) + F32(DRIFT_M)
         keep &= _sphere_visible(_to_view(centre, cam), radius, tan)
         reach = np.sqrt(streak[:, 0] ** 2 + streak[:, 1] ** 2 + streak[:, 2] ** 2) + width
         keep &= _sphere_visible(_to_view(pos[:, :3], cam), reach, tan)
@@ -261,7 +281,7 @@ def _frame_passes(size: str, frame: int, cull: bool) -> list[PassSpec]:
     drops = 9 * cfg["per_cluster"]
     suffix = "" if frame == 0 else f"@{frame}"
     defines = {"CULL": int(cull), "PER_CLUSTER": cfg["per_cluster"]}
-    cell = Scalar("camera_cell", camera_cell())
+    cell = Scalar("camera_cell", camera_cell(frame))
     state = (Output("drops_pos", (drops, 4), fresh=False), Output("drops_vel", (drops, 4), fresh=False))
     splash_state = (Output("splash_pos", (drops * SPLASHES, 4), fresh=False),
                     Output("splash_vel", (drops * SPLASHES, 4), fresh=False))
@@ -269,7 +289,7 @@ def _frame_passes(size: str, frame: int, cull: bool) -> list[PassSpec]:
     spawn = PassSpec(
         name="spawn" + suffix, source=SOURCE, kernel="rain_spawn", global_size=(drops,), local_size=(64,),
         args=(Buffer("pos", "drops_pos", read_only=False), Buffer("vel", "drops_vel", read_only=False)) + rnd
-        + (Image("rain_map", "rain_map"), cell, Scalar("wind", WIND), Scalar("rate", SPAWN_RATE),
+        + (Image("rain_map", f"rain_map@{frame}"), cell, Scalar("wind", WIND), Scalar("rate", SPAWN_RATE),
            Scalar("frame", frame, "int32")),
         outputs=state, defines=defines, tolerance=EXACT,
         reference=lambda r: spawn_reference(r, frame, cfg["per_cluster"]),
@@ -278,8 +298,8 @@ def _frame_passes(size: str, frame: int, cull: bool) -> list[PassSpec]:
         name="update" + suffix, source=SOURCE, kernel="rain_update", global_size=(drops,), local_size=(64,),
         args=(Buffer("pos", "drops_pos", read_only=False), Buffer("vel", "drops_vel", read_only=False),
               Buffer("spos", "splash_pos", read_only=False), Buffer("svel", "splash_vel", read_only=False)) + rnd
-        + (Image("rain_map", "rain_map"), Image("depth", "depth"), cell, Scalar("wind", WIND),
-           Scalar("dt", DT_S), Scalar("frame", frame, "int32")) + _camera_args(size),
+        + (Image("rain_map", f"rain_map@{frame}"), Image("depth", f"depth@{frame}"), cell, Scalar("wind", WIND),
+           Scalar("dt", DT_S), Scalar("frame", frame, "int32")) + _camera_args(size, frame),
         outputs=state + splash_state, defines=defines, tolerance=UPDATE_TOL,
         reference=lambda r: update_reference(r, frame, size),
         description="velocity, mass, wind; rain-map occlusion; depth-buffer collision -> 6 splash drops")
@@ -288,9 +308,9 @@ def _frame_passes(size: str, frame: int, cull: bool) -> list[PassSpec]:
         local_size=(64,),
         args=(Buffer("pos", "drops_pos"), Buffer("vel", "drops_vel"), Buffer("spos", "splash_pos"),
               Buffer("svel", "splash_vel"), Buffer("verts", f"verts@{frame}", read_only=False),
-              Scalar("drop_count", drops, "int32"), cell) + _camera_args(size),
+              Scalar("drop_count", drops, "int32"), cell) + _camera_args(size, frame),
         outputs=(Output(f"verts@{frame}", (drops * (1 + SPLASHES) * 4, 4)),), defines=defines, tolerance=EXACT,
-        reference=lambda r: {f"verts@{frame}": expand_reference(r, size, cull, cfg["per_cluster"])},
+        reference=lambda r: {f"verts@{frame}": expand_reference(r, size, cull, cfg["per_cluster"], frame)},
         description="points to camera-facing quads stretched along velocity, into a vertex buffer"
         + (" (cluster + particle frustum culling)" if cull else ""))
     return [spawn, update, expand]
@@ -304,9 +324,9 @@ def build(choices: frozenset[str], size: str) -> EffectPlan:
     return EffectPlan("rain", "", size, scene(size), tuple(passes))
 
 
-def _splat(image, verts, size, colour):
+def _splat(image, verts, size, frame, colour):
     """Draw each quad's streak (from its first two corners' midpoint along the streak) into `image`."""
-    cam, tan = camera(), _tan(size)
+    cam, tan = camera(frame), _tan(size)
     height, width = image.shape[:2]
     quads = verts.reshape(-1, 4, 4)
     quads = quads[quads[:, 0, 3] > 0]
@@ -323,16 +343,17 @@ def _splat(image, verts, size, colour):
 
 
 def images(plan: EffectPlan, r) -> list[ImageSpec]:
-    depth = r["depth"]
-    shade = np.clip(1.0 - np.minimum(depth, 60.0) / 70.0, 0, 1) * 0.5
     panels = []
     frames = SIZES[plan.size]["frames"]
     for frame in range(frames):
+        shade = np.clip(1.0 - np.minimum(r[f"depth@{frame}"], 60.0) / 70.0, 0, 1) * 0.5
         image = np.repeat(shade[..., None], 3, axis=-1)
-        _splat(image, r[f"verts@{frame}"], plan.size, ((0.55, 0.75, 1.0), (1.0, 0.6, 0.2)))
-        panels.append(Panel(f"frame {frame}: drops (blue), splashes (orange)", image))
-    top = np.repeat((r["rain_map"] / max(float(r["rain_map"].max()), 1.0))[..., None] * 0.6, 3, axis=-1)
-    origin = (camera_cell() - 1) * CLUSTER_M
+        _splat(image, r[f"verts@{frame}"], plan.size, frame, ((0.55, 0.75, 1.0), (1.0, 0.6, 0.2)))
+        panels.append(Panel(f"frame {frame} (camera z {eye(frame)[2]:.2f} m): drops, splashes (orange)", image))
+    last = frames - 1
+    occ = r[f"rain_map@{last}"]
+    top = np.repeat((occ / max(float(occ.max()), 1.0))[..., None] * 0.6, 3, axis=-1)
+    origin = (camera_cell(last) - 1) * CLUSTER_M
     for name, rgb in (("drops_pos", (0.55, 0.75, 1.0)), ("splash_pos", (1.0, 0.6, 0.2))):
         p = r[name][r[name][:, 3] > 0]
         tx = ((p[:, 0] - origin[0]) / MAP_TEXEL_M).astype(int)

@@ -143,19 +143,20 @@ def _materials(p: np.ndarray, normal: np.ndarray, material: np.ndarray):
     return albedo, gloss, refl
 
 
-def render_alley(width: int, height: int, fov_y_deg: float) -> dict[str, np.ndarray]:
-    """The alley at width x height, cached on disk (gcnsim.paths.cache_dir()/ssr, keyed by this module's text):
+def render_alley(width: int, height: int, fov_y_deg: float, eye=None) -> dict[str, np.ndarray]:
+    """The alley at width x height, cached on disk (gcnsim.paths.cache_dir()/ssr, keyed by the scene code and the eye):
     the numpy ray cast takes seconds at 1080p."""
     # keyed by the scene code and data, so unrelated edits of this module keep the cache
     code = "".join(inspect.getsource(f) for f in (_wall_height, _intersect, _value_noise, _materials, _render_alley))
-    scene_data = repr((BOXES, FACADES.tolist(), SUN_DIR.tolist(), CAMERA_POS_M.tolist(), CAMERA_PITCH_DEG,
+    eye = CAMERA_POS_M if eye is None else np.asarray(eye, float)
+    scene_data = repr((BOXES, FACADES.tolist(), SUN_DIR.tolist(), eye.tolist(), CAMERA_PITCH_DEG,
                        ALLEY_HALF_WIDTH_M, BACK_WALL_Z_M, BACK_WALL_HEIGHT_M, SKY_Z))
     key = hashlib.sha256(repr((width, height, fov_y_deg, scene_data, code)).encode()).hexdigest()
     path = cache_dir() / "ssr" / f"alley-{width}x{height}-{key[:16]}.npz"
     if path.is_file():
         with np.load(path) as data:
             return {k: data[k] for k in data.files}
-    result = _render_alley(width, height, fov_y_deg)
+    result = _render_alley(width, height, fov_y_deg, eye)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp.npz")
@@ -166,8 +167,8 @@ def render_alley(width: int, height: int, fov_y_deg: float) -> dict[str, np.ndar
     return result
 
 
-def _render_alley(width: int, height: int, fov_y_deg: float) -> dict[str, np.ndarray]:
-    """Ray-cast the alley: view-space depth (m), view-space normal + gloss, lit colour + reflectivity."""
+def _render_alley(width: int, height: int, fov_y_deg: float, eye: np.ndarray) -> dict[str, np.ndarray]:
+    """Ray-cast the alley from `eye`: view-space depth (m), view-space normal + gloss, lit colour + reflectivity."""
     tan_y = np.tan(np.radians(fov_y_deg) / 2)
     tan_x = tan_y * width / height
     xs = (np.arange(width) + 0.5) / width * 2 - 1
@@ -177,9 +178,9 @@ def _render_alley(width: int, height: int, fov_y_deg: float) -> dict[str, np.nda
     right, up = np.array([1.0, 0, 0]), np.array([0, np.cos(pitch), np.sin(pitch)])
     forward = np.array([0, -np.sin(pitch), np.cos(pitch)])
     dirs = (vx[..., None] * right + vy[..., None] * up + forward).reshape(-1, 3)
-    t, normal, material = _intersect(CAMERA_POS_M, dirs)
+    t, normal, material = _intersect(eye, dirs)
     sky = ~np.isfinite(t)
-    p = CAMERA_POS_M + dirs * np.where(sky, 0.0, t)[:, None]
+    p = eye + dirs * np.where(sky, 0.0, t)[:, None]
     albedo, gloss, refl = _materials(p, normal, material)
     lit = np.clip(normal @ SUN_DIR, 0, None)
     shadow_t, _, _ = _intersect(p + normal * 1e-3, np.broadcast_to(SUN_DIR, p.shape))

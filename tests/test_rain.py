@@ -87,3 +87,21 @@ def test_kernels_compile_for_gcn_with_image_loads():
     assert set(kernels) == {"rain_spawn", "rain_update", "rain_expand"}
     assert "image_load" in kernels["rain_update"].isa_text            # depth buffer and rain map are images
     assert all(k.scratch_bytes == 0 for k in kernels.values())
+
+
+def test_clusters_recentre_on_the_moving_camera(runs):
+    frames = rain.SIZES["small"]["frames"]
+    first, last = rain.camera_cell(0), rain.camera_cell(frames - 1)
+    assert not np.array_equal(first, last)                          # the camera crossed a cluster border
+    pos = runs["nocull"].resources["drops_pos"]
+    live = pos[:, 3] > 0
+    origin = (last - 1) * rain.CLUSTER_M
+    for axis, o in ((0, origin[0]), (2, origin[1])):                 # around the new region, up to the drift
+        assert np.all(pos[live, axis] >= o - rain.DRIFT_M)
+        assert np.all(pos[live, axis] < o + 3 * rain.CLUSTER_M + rain.DRIFT_M)
+    # every slot group's drops sit in the cell it owns around the new camera cell (within the wind drift)
+    group = np.arange(len(pos)) // rain.SIZES["small"]["per_cluster"]
+    corner = rain.cluster_origin(group, last)
+    offset = pos[:, [0, 2]] - corner
+    inside = (offset >= -rain.DRIFT_M) & (offset < rain.CLUSTER_M + rain.DRIFT_M)
+    assert inside[live].all()

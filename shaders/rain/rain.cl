@@ -27,6 +27,7 @@
 #define THICKNESS_M 0.5f       // screen-space collision: drop behind the depth buffer by less than this
 #define DROP_WIDTH_M 0.01f
 #define SPLASH_WIDTH_M 0.03f
+#define DRIFT_M 6.0f           // wind drift of a drop over its fall (about 3.5 s at <= 1.7 m/s)
 #define STREAK_S 0.016f        // drops are stretched along their velocity over this time (motion blur)
 
 // Camera: eye (xyz), right, up, forward (world-space rows of the view matrix); tan = (tan_x, tan_y, near, far).
@@ -44,6 +45,17 @@ static float3 to_view(float3 p, CAMERA_PARAMS)
 static float2 region_origin(float2 camera_cell)
 {
     return (camera_cell - 1.0f) * CLUSTER_M;
+}
+
+// Slot group `cluster` (0..8) owns the absolute cluster cells congruent to (cluster % 3, cluster / 3) modulo 3:
+// exactly one of them lies in the 3x3 region around any camera cell, and a drop wrapped across the region (+-3
+// cells) stays in a cell of its group, so a moving camera re-centres the clusters without moving any slot.
+static float2 cluster_origin(int cluster, float2 camera_cell)
+{
+    int2 base = convert_int2(camera_cell) - 1;
+    int2 want = (int2)(cluster % 3, cluster / 3);
+    int2 cell = base + ((want - base) % 3 + 3) % 3;
+    return convert_float2(cell) * CLUSTER_M;
 }
 
 static float occluder_height(read_only image2d_t rain_map, float2 origin, float x, float z)
@@ -65,10 +77,9 @@ void rain_spawn(__global float4 *pos, __global float4 *vel, __global const float
     float4 r = randoms[(i * 7 + frame * 131) % random_count];
     if (r.w >= rate)
         return;
-    int cluster = i / PER_CLUSTER;
-    float2 origin = region_origin(camera_cell);
-    float x = origin.x + ((float)(cluster % 3) + r.x) * CLUSTER_M;
-    float z = origin.y + ((float)(cluster / 3) + r.y) * CLUSTER_M;
+    float2 origin = region_origin(camera_cell), corner = cluster_origin(i / PER_CLUSTER, camera_cell);
+    float x = corner.x + r.x * CLUSTER_M;
+    float z = corner.y + r.y * CLUSTER_M;
     float y = TOP_M - r.z * SPAWN_BAND_M;
     float map_x = fmin(x, origin.x + 3.0f * CLUSTER_M - MAP_TEXEL_M);
     float map_z = fmin(z, origin.y + 3.0f * CLUSTER_M - MAP_TEXEL_M);
@@ -78,17 +89,21 @@ void rain_spawn(__global float4 *pos, __global float4 *vel, __global const float
     vel[i] = (float4)(wind.x, -6.0f - 2.0f * r.z, wind.z, 0.8f + 0.4f * r.x);
 }
 
-static float3 wrap_into_region(float3 p, float2 origin)
+// Keep a drop within half the region (24 m) of the centre of the cell its slot group owns, toroidally: when the
+// camera moves a cluster, the group's cell jumps 3 cells and its drops jump with it; a drop that drifts out of its
+// cell with the wind stays next to that cell (the expansion's cluster test allows for the drift).
+static float3 wrap_to_cluster(float3 p, float2 corner)
 {
     float span = 3.0f * CLUSTER_M;
-    if (p.x < origin.x) p.x += span;
-    if (p.x >= origin.x + span) p.x -= span;
-    if (p.z < origin.y) p.z += span;
-    if (p.z >= origin.y + span) p.z -= span;
+    float cx = corner.x + 0.5f * CLUSTER_M, cz = corner.y + 0.5f * CLUSTER_M;
+    if (p.x < cx - 0.5f * span) p.x += span;
+    if (p.x >= cx + 0.5f * span) p.x -= span;
+    if (p.z < cz - 0.5f * span) p.z += span;
+    if (p.z >= cz + 0.5f * span) p.z -= span;
     return p;
 }
 
-// Pass "update": integrate drops (gravity, wind drag over mass), wrap them into the clusters around the camera,
+// Pass "update": integrate drops (gravity, wind drag over mass), wrap them to their cluster around the camera,
 // and test them against the depth buffer: a drop just behind the visible surface hit it and becomes 6 wider
 // splash drops that live SPLASH_LIFE_S; a drop that did not, but is under the rain map's occluder height, dies
 // without a splash (off-screen or hidden surfaces). Splash drops fall and fade.
@@ -118,7 +133,7 @@ void rain_update(__global float4 *pos, __global float4 *vel, __global float4 *sp
     v.y = v.y + ((wind.y - v.y) * drag - 9.81f) * dt;
     v.z = v.z + (wind.z - v.z) * drag * dt;
     float2 origin = region_origin(camera_cell);
-    p.xyz = wrap_into_region(p.xyz + v.xyz * dt, origin);
+    p.xyz = wrap_to_cluster(p.xyz + v.xyz * dt, cluster_origin(i / PER_CLUSTER, camera_cell));
     vel[i] = v;
     float3 c = to_view(p.xyz, CAMERA_ARGS);
     int hit = 0;
@@ -176,10 +191,10 @@ void rain_expand(__global const float4 *pos, __global const float4 *vel, __globa
     int cluster = (splash ? slot / SPLASHES : slot) / PER_CLUSTER;
 #if CULL
     // Cluster test first: uniform over the work-group (a group never straddles two clusters).
-    float2 origin = region_origin(camera_cell);
-    float3 centre = (float3)(origin.x + ((float)(cluster % 3) + 0.5f) * CLUSTER_M, 0.5f * TOP_M,
-                             origin.y + ((float)(cluster / 3) + 0.5f) * CLUSTER_M);
-    float cluster_radius = 0.5f * sqrt(2.0f * CLUSTER_M * CLUSTER_M + TOP_M * TOP_M) + 1.0f;
+    float2 corner = cluster_origin(cluster, camera_cell);
+    float3 centre = (float3)(corner.x + 0.5f * CLUSTER_M, 0.5f * TOP_M, corner.y + 0.5f * CLUSTER_M);
+    // drops drift with the wind out of their cell during their life: the sphere covers that drift
+    float cluster_radius = 0.5f * sqrt(2.0f * CLUSTER_M * CLUSTER_M + TOP_M * TOP_M) + DRIFT_M;
     if (!sphere_visible(to_view(centre, CAMERA_ARGS), cluster_radius, tan))
         return;
 #endif
