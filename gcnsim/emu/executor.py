@@ -191,6 +191,7 @@ def run_batch(run, st: WaveState, env: BatchEnv, max_instructions: int) -> int:
         p = int(key.min())
         if p == parked:
             if st.done.all():
+                env.steps = steps
                 return int(executed.sum())
             key = np.where(st.done, parked, st.pc)
             p = int(key.min())
