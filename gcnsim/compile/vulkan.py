@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from gcnsim.compile import cache
+from gcnsim.compile.gcn_decode.listing import clean_assembly as _clean_assembly
 from gcnsim.compile.kernel import CompiledKernel
 from gcnsim.compile.options import define_flags, parse_defines
 from gcnsim.errors import BadInput, ToolchainError
@@ -413,38 +414,6 @@ def _assembly(exe: dict, compiler: str, family: str, generation: str) -> tuple[s
         raise ToolchainError(f"RADV (LLVM backend, family {family})", "printed no disassembly")
     return "", (f"RADV LLVM backend disassembly ({family}): ACO prints no GFX6/7 disassembly here, so the ISA "
                 f"text is RADV's LLVM backend's code for the same SPIR-V; the statistics are ACO's")
-
-
-_LOCAL_LABEL_USE = re.compile(r"(?<=[\s,])\.L(BB\d+_\d+)\b")
-_REPEATED = re.compile(r"^\s*\(then repeated (\d+) times\)\s*$")
-_ACO_DATA = re.compile(r"^\[(\d+)\]((?:\s+[0-9a-f]{8})+)\s*$")
-
-
-def _clean_line(line: str) -> str:
-    """ACO appends constant data as `/* constant data */` and `[000032] 41100000 ...` lines: they become a `;`
-    comment and `.long` directives (the data follows the code; s_getpc_b64-relative loads read it)."""
-    line = _LOCAL_LABEL_USE.sub(r"\1", line.rstrip())
-    if line.strip() == "/* constant data */":
-        return "; constant data (ACO), placed right after the code:"
-    data = _ACO_DATA.match(line)
-    if data:
-        return f"\t.long {', '.join('0x' + w for w in data.group(2).split())}   ; byte {int(data.group(1))}"
-    return line
-
-
-def _clean_assembly(text: str) -> str:
-    """RADV's text, minus blank trailing lines; encodings stay as `;` comments. RADV's LLVM text defines labels
-    as `BB0_2:` but branches to `.LBB0_2`: the branches are renamed to the labels as printed."""
-    lines: list[str] = []
-    for line in text.splitlines():
-        repeat = _REPEATED.match(line)
-        if repeat and lines:   # ACO (GFX8+) folds runs of identical instructions: unfold them for the parser
-            lines += [lines[-1]] * int(repeat.group(1))
-        else:
-            lines.append(_clean_line(line))
-    while lines and not lines[-1]:
-        lines.pop()
-    return "\n".join(lines) + "\n" if lines else ""
 
 
 # ---------------------------------------------------------------- SGPR breakdown
