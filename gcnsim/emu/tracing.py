@@ -9,6 +9,10 @@ from .state import WaveState
 from .trace import MemoryAccess, WaveTrace
 
 
+_ALL_LANES = np.arange(64, dtype=np.uint8)
+_ALL_LANES.flags.writeable = False          # shared by every access with all 64 lanes active
+
+
 def _slices(values: np.ndarray, sizes: np.ndarray) -> list[np.ndarray]:
     """Consecutive views of `values` with the given lengths (np.split is slow for thousands of pieces)."""
     ends = np.cumsum(sizes).tolist()
@@ -77,10 +81,11 @@ class Recorder:
             sizes = np.bincount(rows, minlength=len(ids))
             lane_lists = _slices(lanes.astype(np.uint8), sizes)
             addr_lists = _slices(addr[rows, lanes], sizes)
+            full = sizes == 64
             for row, wave in enumerate(ids.tolist()):
                 memory[wave][int(positions[row])] = MemoryAccess(
-                    addresses=addr_lists[row], lanes=lane_lists[row], bytes_per_lane=size_bytes, space=space,
-                    buffer=names[row])
+                    addresses=addr_lists[row], lanes=_ALL_LANES if full[row] else lane_lists[row],
+                    bytes_per_lane=size_bytes, space=space, buffer=names[row])
         barrier_counts = self.barriers
         return [WaveTrace(workgroup=tuple(int(g) for g in group_ids[w]), wave_in_group=w % waves_per_group,
                           pcs=per_wave_pcs[w], exec_counts=per_wave_counts[w], memory=memory[w],
