@@ -157,14 +157,21 @@ class IssueLogic:
         waves = simd.waves
         runnable = self.c_runnable
         cut = INF
+        others = 0              # runnable waves whose next instruction is SALU or a branch
         for w in waves:
             if not runnable[w.pc]:
                 if w.ready <= tau:
                     return tau
                 if w.ready < cut:
                     cut = w.ready
+            elif w.kind != 1:
+                others += 1
         uses_of = self.c_uses
         while tau < cut:
+            if not others and simd.valu_free > tau:     # only VALU work and the VALU is busy: skip ahead
+                tau = simd.valu_free
+                tau += (simd.index - tau) % period
+                continue
             used = 0
             soonest = INF
             valu_free = simd.valu_free
@@ -189,8 +196,15 @@ class IssueLogic:
                 used |= k
                 self._light_issue(w, simd, tau, k)
                 valu_free = simd.valu_free
-                if not runnable[w.pc] and w.ready < cut:
-                    cut = w.ready
+                if k != 1:
+                    others -= 1
+                if not runnable[w.pc]:
+                    if w.ready < cut:
+                        cut = w.ready
+                elif w.kind != 1:
+                    others += 1
+                if not others and k == 1:
+                    break           # every other wave wants the VALU this wave just took
             if used:
                 tau += period
             else:
