@@ -23,8 +23,9 @@ MB = SHADERS_DIR / "microbench"
 
 
 @functools.lru_cache(maxsize=None)
-def kernel(name: str, target: str = "ps4", **defines):
-    compiled = compile_source(MB / f"{name}.cl", target, defines={k: str(v) for k, v in defines.items()})[0]
+def kernel(name: str, target: str = "ps4", entry: str | None = None, **defines):
+    compiled = compile_source(MB / f"{name}.cl", target, kernel=entry,
+                              defines={k: str(v) for k, v in defines.items()})[0]
     return compiled, program_from_kernel(compiled)
 
 
@@ -161,3 +162,36 @@ def test_write_backs_count_against_the_dram_rate():
     r = simulate_dispatch(trace, program, "xb1", kernel=compiled)
     assert r.bytes["dram"] >= 4 * 2 ** 20 - 512 * 1024
     assert 0.8 * 68.3 <= r.dram_gbps <= load_target("xb1").memory.dram_gbps
+
+
+def _single_wave_gaps(entry: str, tname: str, prefix: str) -> list[int]:
+    compiled, program = kernel("rate_chain", tname, entry=entry)
+    log = IssueLog()
+    simulate_dispatch(synthetic_trace(program, global_size=64, local_size=64), program, tname, kernel=compiled,
+                      listeners=[log])
+    def match(pc):
+        return program.instructions[pc].opcode.startswith(prefix)
+    pairs = zip(log.issues, log.issues[1:])
+    return [b[0] - a[0] for a, b in pairs if b[2] == a[2] + 1 and match(a[2]) and match(b[2])]
+
+
+@pytest.mark.parametrize("tname,cycles", [("ps4", 16), ("xb1", 16)])
+def test_v_fma_f32_is_quarter_rate_without_fast_fma(tname, cycles):
+    assert set(_single_wave_gaps("fma_chain", tname, "v_fma_f32")) == {cycles}
+
+
+def test_v_fma_f32_is_full_rate_on_tahiti():
+    gaps = _single_wave_gaps("fma_chain", "hd7970", "v_fma_f32")
+    # full rate; a VOP3 outside its fetch block's first 3 dwords adds the 4-cycle GCN 1.0 penalty
+    assert min(gaps) == 4 and set(gaps) <= {4, 8}
+
+
+@pytest.mark.parametrize("tname,cycles", [("ps4", 64), ("hd7970", 16), ("r9-290x", 32)])
+def test_fp64_chain_runs_at_the_chips_fp64_rate(tname, cycles):
+    assert set(_single_wave_gaps("dp_chain", tname, "v_fma_f64")) == {cycles}
+
+
+def test_s_sleep_idles_64_clocks_per_unit():
+    compiled, program = kernel("rate_chain", "ps4", entry="sleep_wave")
+    r = simulate_dispatch(synthetic_trace(program, global_size=64, local_size=64), program, "ps4", kernel=compiled)
+    assert r.stalls["sleep"] == 64 * 4 - 4      # s_sleep 4: its own issue period counts as issued

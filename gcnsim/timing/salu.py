@@ -6,7 +6,7 @@ from ..isa.instruction import Instruction
 
 def _operand_int(inst: Instruction, default: int) -> int:
     for operand in inst.operands:
-        if operand.kind in ("inline", "literal") and isinstance(operand.value, int):
+        if operand.kind in ("inline", "literal", "imm") and isinstance(operand.value, int):
             return int(operand.value)
     return default
 
