@@ -57,6 +57,15 @@ def load_launch(path: str | Path) -> Launch:
     return parse_launch(doc, path)
 
 
+def launch_defines(path: str | Path) -> dict[str, object]:
+    """The optional `defines = { NAME = VALUE }` table of a launch file (preprocessor defines for its kernel)."""
+    doc = tomllib.loads(Path(path).read_text())
+    defines = doc.get("defines", {})
+    if not isinstance(defines, dict) or not all(isinstance(v, (str, int, float, bool)) for v in defines.values()):
+        raise _Where(Path(path)).fail("defines", "must be a table of NAME = value, e.g. defines = { READS = 4 }")
+    return {str(k): (None if v is True else v) for k, v in defines.items()}
+
+
 def parse_launch(doc: dict[str, Any], path: Path = Path("<launch>")) -> Launch:
     top = _Where(path)
     kernel = doc.get("kernel")

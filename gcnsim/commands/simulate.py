@@ -52,7 +52,7 @@ def run(args) -> int:
 
 
 def _simulate_source(args, target) -> dict:
-    from gcnsim.launchfile import load_launch
+    from gcnsim.launchfile import launch_defines, load_launch
 
     if args.launch is None:
         raise BadInput(f"{args.source}: simulating a source file needs --launch FILE.toml (docs/emulator.md)")
@@ -63,13 +63,14 @@ def _simulate_source(args, target) -> dict:
     options = options_from_args(args)
     if options.kernel and options.kernel != launch.kernel:
         raise BadInput(f"--kernel {options.kernel} differs from the launch file's kernel {launch.kernel}")
-    kernel = compile_source(args.source, target, kernel=launch.kernel, defines=options.defines,
+    defines = {**launch_defines(args.launch), **dict(options.defines)}     # -D overrides the launch file's
+    kernel = compile_source(args.source, target, kernel=launch.kernel, defines=defines,
                             include_dirs=options.include_dirs, denormals=options.denormals,
                             compiler=options.compiler, debug_info=options.debug_info)[0]
     reference = None
     if args.check:
         from gcnsim.pocl import run_launch
-        reference = lambda: run_launch(args.source, launch, defines=dict(options.defines),  # noqa: E731
+        reference = lambda: run_launch(args.source, launch, defines=defines,  # noqa: E731
                                        include_dirs=options.include_dirs)
     doc = {"source": str(args.source), "launch": str(args.launch), "target": target.name}
     doc.update(_dispatch(kernel, launch, target, args, reference))
