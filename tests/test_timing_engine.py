@@ -141,3 +141,16 @@ def test_single_wave_latency_is_near_acos_estimate(shader):
     spec = timing_spec("ps4")
     ours = r.cycles - spec.dispatch_overhead_cycles - spec.drain_overhead_cycles
     assert ours == pytest.approx(compiled.statistics["Latency"], rel=0.35)
+
+
+def test_bad_inputs_are_named_errors():
+    from gcnsim.errors import BadInput
+    compiled, program = kernel("stream_copy")
+    trace = synthetic_trace(program, global_size=64, local_size=64)
+    with pytest.raises(BadInput, match="GCN targets only"):
+        simulate_dispatch(trace, program, "xenos", kernel=compiled)
+    with pytest.raises(BadInput, match="does not fit one CU"):
+        simulate_dispatch(trace, program, "ps4", vgprs=300)
+    other = program_from_kernel(kernel("valu_fma")[0])
+    with pytest.raises(BadInput, match="different compiles"):
+        simulate_dispatch(synthetic_trace(other, global_size=64, local_size=64), program, "ps4")
