@@ -122,3 +122,13 @@ def test_sixteen_wide_vectors_are_written_with_x(tmp_path):
     v, h = launch.args
     assert v.value.dtype == np.float32 and v.value.shape == (16,)
     assert h.value.dtype == np.float16 and h.value.shape == ()
+
+
+def test_launch_defines(tmp_path):
+    from gcnsim.launchfile import launch_defines
+    path = tmp_path / "d.toml"
+    path.write_text(HEADER + 'defines = { READS = 4, FAST = true }\n')
+    assert launch_defines(path) == {"READS": 4, "FAST": None}
+    path.write_text(HEADER + 'defines = { READS = [1] }\n')
+    with pytest.raises(BadInput, match="field 'defines'"):
+        launch_defines(path)
