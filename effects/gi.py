@@ -13,7 +13,9 @@ from __future__ import annotations
 import functools
 import hashlib
 import inspect
+import os
 import sys
+import zipfile
 
 import numpy as np
 
@@ -323,18 +325,29 @@ def gbuffer(size: str) -> dict[str, np.ndarray]:
                                                   _gbuffer, _surface_normal, _world_ao))
     key = hashlib.sha256(repr((cfg["sectors"], cfg["screen"], TIME_OF_DAY_H, code)).encode()).hexdigest()[:16]
     path = cache_dir() / "gi" / f"gbuffer-{size}-{key}.npz"
-    if path.is_file():
-        with np.load(path) as data:
-            return {k: data[k] for k in data.files}
+    cached = _load(path)
+    if cached is not None:
+        return cached
     result = _gbuffer(cfg["sectors"], cfg["screen"])
     _save(path, result)
     return result
 
 
+def _load(path) -> dict[str, np.ndarray] | None:
+    """A cached npz, or None when it is missing or unreadable (a damaged entry is recomputed)."""
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path) as data:
+            return {k: data[k] for k in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+        return None
+
+
 def _save(path, arrays: dict) -> None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp.npz")
+        tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")    # concurrent runs never share a temp file
         np.savez_compressed(tmp, **arrays)
         tmp.replace(path)
     except OSError as err:   # a read-only cache only costs time
@@ -451,9 +464,9 @@ def _cached_bake(size: str, basis: int) -> dict[str, np.ndarray]:
         digest.update(name.encode() + inputs[name].tobytes())
     digest.update(repr((SIZES[size], basis, NORM_SCALE)).encode())
     path = cache_dir() / "gi" / f"bake-{size}-basis{basis}-{digest.hexdigest()[:16]}.npz"
-    if path.is_file():
-        with np.load(path) as data:
-            return {"irr0": data["irr0"], "irr1": data["irr1"]}
+    cached = _load(path)
+    if cached is not None and {"irr0", "irr1"} <= set(cached):
+        return {"irr0": cached["irr0"], "irr1": cached["irr1"]}
     if sys.stderr.isatty():
         print(f"gi: baking {SIZES[size]['sectors'] ** 2} sector(s) on PoCL (cached in {path.parent})",
               file=sys.stderr)

@@ -12,6 +12,8 @@ from __future__ import annotations
 import functools
 import hashlib
 import inspect
+import os
+import zipfile
 from dataclasses import dataclass
 
 import numpy as np
@@ -153,13 +155,15 @@ def render_alley(width: int, height: int, fov_y_deg: float, eye=None) -> dict[st
                        ALLEY_HALF_WIDTH_M, BACK_WALL_Z_M, BACK_WALL_HEIGHT_M, SKY_Z))
     key = hashlib.sha256(repr((width, height, fov_y_deg, scene_data, code)).encode()).hexdigest()
     path = cache_dir() / "ssr" / f"alley-{width}x{height}-{key[:16]}.npz"
-    if path.is_file():
+    try:
         with np.load(path) as data:
             return {k: data[k] for k in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):   # missing or damaged: render again
+        pass
     result = _render_alley(width, height, fov_y_deg, eye)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp.npz")
+        tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")    # concurrent runs never share a temp file
         np.savez(tmp, **result)
         tmp.replace(path)
     except OSError:    # a read-only cache only costs time
