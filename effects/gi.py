@@ -563,7 +563,7 @@ def images(plan: EffectPlan, r) -> list[ImageSpec]:
             rows = slice(sy * 128 + hour * 16, sy * 128 + hour * 16 + 16)
             for c in range(3):
                 grid[sy * 16:(sy + 1) * 16, sx * 16:(sx + 1) * 16, c] = tex[rows, sx * 48 + c * 16:sx * 48 + c * 16 + 16]
-        panels.append(Panel(f"basis {b} irradiance at {KEY_HOURS[hour]}:00 (x{1 / NORM_SCALE:g}, probes)",
+        panels.append(Panel(f"basis {b}: stored texels at {KEY_HOURS[hour]}:00 (16x16 probes/sector, x2)",
                             np.clip(grid * 2.0, 0, 1)))
     tone = lambda c: np.clip(c[..., :3] / (1.0 + c[..., :3]) * 1.5, 0, 1)
     panels.append(Panel("bounced light (de-normalised, faded)", tone(r["bounce"] * 2.0)))
