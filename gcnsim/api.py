@@ -49,13 +49,15 @@ def parse(kernel: CompiledKernel, target) -> Program:
 
 
 _TRACES: dict[str, Any] = {}  # emulation results per (kernel code, launch) in this process
+_MAX_TRACES = 8               # traces are large (a full fog pass: ~220 MB); keep an effect's worth
 
 
 def emulate_launch(kernel: CompiledKernel, program: Program, launch: Launch, **options):
     """Emulate once per (kernel code, launch): ps4 and xb1 share bonaire code, so they share one emulation."""
     key = hashlib.sha256((kernel.isa_text + timing_cache._launch_digest(launch)).encode()).hexdigest()
     if key not in _TRACES:
-        _TRACES.clear()  # traces are large: keep only the latest
+        while len(_TRACES) >= _MAX_TRACES:
+            _TRACES.pop(next(iter(_TRACES)))  # oldest first
         _TRACES[key] = emulate(kernel, launch, program, **options)
     return _TRACES[key]
 
@@ -130,15 +132,18 @@ def _stall_shares(sim: SimResult) -> dict[str, float]:
     return {name: round(cycles / total, 4) for name, cycles in sim.stalls.items()}
 
 
-def _measure_job(job: tuple[str, str, str, str, bool]) -> EffectMeasurement:
-    effect, variant, size, target, timing = job
-    return measure_effect(effect, variant, size, target, timing=timing)
+def _measure_job(job: tuple) -> list[EffectMeasurement]:
+    effect, variant, size, targets, timing = job
+    if isinstance(targets, (str, bytes)) or not isinstance(targets, (list, tuple)):
+        targets = [targets]
+    return [measure_effect(effect, variant, size, t, timing=timing) for t in targets]
 
 
-def measure_many(jobs: Sequence[tuple[str, str, str, str]], *, timing: bool = True, processes: int | None = None,
+def measure_many(jobs: Sequence[tuple], *, timing: bool = True, processes: int | None = None,
                  progress: Callable[[int, int], None] | None = None) -> list[EffectMeasurement]:
-    """measure_effect for every (effect, variant, size, target), in parallel processes, results in job order.
-    Workers are spawned (not forked) so each gets its own PoCL context."""
+    """measure_effect for every (effect, variant, size, target or list of targets), in parallel processes,
+    results flattened in job order. A job with several targets emulates each distinct code once. Workers are
+    spawned (not forked) so each gets its own PoCL context."""
     import multiprocessing
     import os
     from concurrent.futures import ProcessPoolExecutor
@@ -147,14 +152,14 @@ def measure_many(jobs: Sequence[tuple[str, str, str, str]], *, timing: bool = Tr
     if processes == 1:
         results = []
         for i, job in enumerate(work, start=1):
-            results.append(_measure_job(job))
+            results.extend(_measure_job(job))
             if progress:
                 progress(i, len(work))
         return results
     with ProcessPoolExecutor(max_workers=processes, mp_context=multiprocessing.get_context("spawn")) as pool:
         results = []
         for i, result in enumerate(pool.map(_measure_job, work), start=1):
-            results.append(result)
+            results.extend(result)
             if progress:
                 progress(i, len(work))
         return results

@@ -36,7 +36,8 @@ def run(args) -> int:
     targets = [load_target(t) for t in _split(args.targets, "targets")]
     if args.plot and not Path(args.plot).parent.exists():
         raise BadInput(f"--plot {args.plot}: folder {Path(args.plot).parent} does not exist")
-    jobs = [(effect.name, v, args.size, t.name) for t in targets for v in variants]
+    # one job per variant over all targets: targets that share code (ps4, xb1) share one emulation
+    jobs = [(effect.name, v, args.size, [t.name for t in targets]) for v in variants]
     results = measure_many(jobs, processes=args.jobs, progress=counter(f"compare {effect.name}"))
     if args.plot:
         compare.plot(results, Path(args.plot))

@@ -11,6 +11,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", default="reports", help="output folder (default: reports)")
     parser.add_argument("--targets", help="comma-separated targets (default: the console targets)")
     parser.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
+    parser.add_argument("--size", default="full", help="effects' scene size: full (default) or small")
+    parser.add_argument("--sensitivity-size", default="small",
+                        help="scene size of the +-50%% guess sweep (default: small; it re-times each pair 37 times)")
+    parser.add_argument("--static-only", action="store_true",
+                        help="occupancy and PoCL images only: no emulation, timing or lessons")
 
 
 def run(args) -> int:
@@ -29,7 +34,12 @@ def run(args) -> int:
         load_target(name)  # unknown names: BadInput listing the valid ones
     if args.jobs is not None and args.jobs < 1:
         raise BadInput(f"--jobs must be at least 1, got {args.jobs}")
-    index = build_review(ReviewOptions(out_dir=out, targets=targets, jobs=args.jobs), progress=_progress())
+    for size in (args.size, args.sensitivity_size):
+        if size not in ("small", "full"):
+            raise BadInput(f"unknown size '{size}'; valid sizes: small, full")
+    options = ReviewOptions(out_dir=out, targets=targets, jobs=args.jobs, size=args.size,
+                            sensitivity_size=args.sensitivity_size, timing=not args.static_only)
+    index = build_review(options, progress=_progress())
     print(f"wrote {index}")
     return 0
 

@@ -25,6 +25,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--max-instructions", type=int, default=None, metavar="N",
                         help="per-wave instruction budget before a wave counts as runaway (default 1,000,000)")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.add_argument("--timeline", metavar="FILE.png", help="plot waves resident per SIMD over time + stall stack")
+    parser.add_argument("--annotate", action="store_true",
+                        help="print the ISA listing with issue counts, stall cycles and why, live registers")
+    parser.add_argument("--no-timing", action="store_true", help="emulate (and --check) only: no timing model")
 
 
 def run(args) -> int:
@@ -37,6 +41,10 @@ def run(args) -> int:
                        f"GCN code ({', '.join(EMULATED_GENERATIONS)}): use e.g. --target ps4, hd7970 or r9-nano")
     if args.max_instructions is not None and args.max_instructions <= 0:
         raise BadInput(f"--max-instructions {args.max_instructions}: give a positive instruction count")
+    if args.timeline and not Path(args.timeline).resolve().parent.is_dir():
+        raise BadInput(f"--timeline {args.timeline}: folder {Path(args.timeline).parent} does not exist")
+    if args.no_timing and (args.timeline or args.annotate):
+        raise BadInput("--timeline and --annotate need the timing model: drop --no-timing")
     if args.launch is not None or Path(args.source).suffix:
         doc = _simulate_source(args, target)
         failed = doc["check"] == "fail"
@@ -44,7 +52,7 @@ def run(args) -> int:
         doc = _simulate_effect(args, target)
         failed = any(p["check"] == "fail" for p in doc["passes"])
     doc = envelope(doc, target_config=target_config(target))
-    print(dumps(doc) if args.json else _render(doc))
+    print(dumps(_without_wall_clock(doc)) if args.json else _render(doc))
     if failed:
         raise KernelFailure("--check: the emulator's buffers differ from PoCL's (see above)") if not args.json \
             else KernelFailure("--check failed: the emulator's buffers differ from PoCL's")
@@ -73,7 +81,11 @@ def _simulate_source(args, target) -> dict:
         reference = lambda: run_launch(args.source, launch, defines=defines,  # noqa: E731
                                        include_dirs=options.include_dirs)
     doc = {"source": str(args.source), "launch": str(args.launch), "target": target.name}
-    doc.update(_dispatch(kernel, launch, target, args, reference))
+    entry = _dispatch(kernel, launch, target, args, reference)
+    timing_input = entry.pop("_timing_input")
+    doc.update(entry)
+    if not args.no_timing:
+        doc.update(_timing(*timing_input, target, args))
     return doc
 
 
@@ -108,7 +120,12 @@ def _simulate_effect(args, target) -> dict:
                                max_bad_fraction=tol.max_bad_fraction))
         passes.append(entry)
     doc = {"effect": effect.name, "variant": variant, "size": args.size, "target": target.name, "passes": passes}
-    doc.update(_effect_timing(passes, target))
+    inputs = [entry.pop("_timing_input") for entry in passes]
+    if not args.no_timing:
+        if len(passes) == 1:
+            passes[0].update(_timing(*inputs[0], target, args))
+        else:
+            doc.update(_effect_timing(passes, inputs, target, args))
     return doc
 
 
@@ -139,19 +156,56 @@ def _dispatch(kernel, launch, target, args, reference, **tolerance) -> dict:
         entry["buffers"] = [{"name": c.name, "ok": c.ok, "elements": c.elements, "mismatches": c.mismatches,
                              "first_index": c.first_index, "emulator": c.emulator_value, "pocl": c.pocl_value,
                              "max_ulps": c.max_ulps, "summary": c.describe()} for c in checks]
-    entry.update(_timing(result.trace, program, target))
+    entry["_timing_input"] = (result.trace, program, kernel, launch)
     return entry
 
 
-def _timing(trace, program, target) -> dict:
-    """TIMING HOOK (the lead adds the timing model's fields here: cycles, time_ms, utilisation ...) via
-    gcnsim.timing.simulate_dispatch(trace, program, target). The emulator itself reports no time."""
-    return {}
+def _timing(trace, program, kernel, launch, target, args) -> dict:
+    """One dispatch on the timing model (from the result cache when nothing changed)."""
+    from gcnsim.timing import cache as timing_cache
+    from gcnsim.timing import simulate_dispatch
+    key = timing_cache.cache_key(kernel, launch, target)
+    result = timing_cache.load(key)
+    if result is None:
+        result = simulate_dispatch(trace, program, target, kernel=kernel, progress=sys.stderr.isatty())
+        timing_cache.store(key, result)
+    _views(result, program, args)
+    return result.summary()
 
 
-def _effect_timing(passes: list[dict], target) -> dict:
-    """TIMING HOOK for effects: "total_ms" (the passes' time plus the cost between dispatches) goes here."""
-    return {}
+def _effect_timing(passes: list[dict], inputs: list[tuple], target, args) -> dict:
+    """The passes back to back: per-pass times from the sequence, and the total with the cost between dispatches
+    (drain, cache actions, launch)."""
+    from gcnsim.timing import simulate_sequence
+    sequence = simulate_sequence([(t, p, k) for t, p, k, _ in inputs], target, names=[e["pass"] for e in passes],
+                                 progress=sys.stderr.isatty())
+    for entry, step, (_, program, _, _) in zip(passes, sequence.passes, inputs):
+        entry.update(step.result.summary())
+        entry["gap_cycles"] = step.gap_cycles
+    slowest = max(range(len(passes)), key=lambda i: sequence.passes[i].result.cycles)
+    _views(sequence.passes[slowest].result, inputs[slowest][1], args)
+    return {"total_ms": sequence.total_ms, "total_cycles": sequence.total_cycles,
+            "pass_sum_ms": sequence.pass_sum_ms}
+
+
+def _views(result, program, args) -> None:
+    """--timeline and --annotate (an effect shows its slowest pass). The listing goes to stderr with --json."""
+    if args.timeline:
+        from gcnsim.timing import plot_timeline
+        plot_timeline(result, args.timeline)
+    if args.annotate:
+        from gcnsim.isa import liveness
+        from gcnsim.timing import render_annotation
+        text = render_annotation(program, result, liveness(program))
+        print(text, file=sys.stderr if args.json else sys.stdout, end="")
+
+
+def _without_wall_clock(doc: dict) -> dict:
+    """JSON output is byte-identical run to run: the emulator's wall time stays in the text view only."""
+    doc = {k: v for k, v in doc.items() if k != "emulation_seconds"}
+    if "passes" in doc:
+        doc["passes"] = [{k: v for k, v in p.items() if k != "emulation_seconds"} for p in doc["passes"]]
+    return doc
 
 
 def _progress_bar(name: str):
@@ -176,6 +230,9 @@ def _render(doc: dict) -> str:
         for entry in doc["passes"]:
             lines.append(f"  {entry['pass']}: " + _summary(entry))
             lines += [f"      {b['summary']}" for b in entry["buffers"] if not b["ok"]]
+        if "total_ms" in doc:
+            lines.append(f"  total {doc['total_ms']:.4f} ms including the cost between dispatches "
+                         f"(passes alone {doc['pass_sum_ms']:.4f} ms)")
         return "\n".join(lines)
     lines = [f"{doc['kernel']} ({doc['source']}) on {doc['target']}: " + _summary(doc)]
     lines += [f"  {b['summary']}" for b in doc["buffers"]]
@@ -189,5 +246,13 @@ def _summary(entry: dict) -> str:
         text += f", VALU lanes busy {100 * entry['valu_lane_utilisation']:.0f}%"
     text += f"; check vs PoCL: {entry['check']}"
     if "time_ms" in entry:
-        text += f"; {entry['time_ms']:.3f} ms"
+        text += (f"\n      predicted {entry['time_ms']:.4f} ms ({entry['cycles']} cycles at {entry['clock_mhz']:g} MHz), "
+                 f"{entry['waves_per_simd']} waves/SIMD static, {entry['achieved_waves_per_simd']:.2f} achieved; "
+                 + _stall_text(entry))
     return text
+
+
+def _stall_text(entry: dict) -> str:
+    total = sum(entry["stalls"].values()) or 1
+    top = sorted(entry["stalls"].items(), key=lambda kv: -kv[1])[:4]
+    return "wave-slot cycles: " + ", ".join(f"{name} {100 * cycles / total:.0f}%" for name, cycles in top)

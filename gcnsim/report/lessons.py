@@ -85,20 +85,25 @@ def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-def sensitivity_jobs(lessons: Sequence[Lesson], target, size: str) -> list[tuple]:
-    """One job per (effect, variant): the un-moved target first, then every guess moved (see guess_overrides)."""
+def _same(effect: str, variant: str) -> str:
+    return variant
+
+
+def sensitivity_jobs(lessons: Sequence[Lesson], target, size: str, canonical=_same) -> list[tuple]:
+    """One job per distinct (effect, variant): the un-moved target first, then every guess moved.
+    `canonical(effect, variant)` names variants that are the same schedule once (e.g. "fused" -> "default")."""
     overrides = [{}] + [o for _, _, o in guess_overrides(target)]
     jobs = []
     for lesson in lessons:
         for variant in (lesson.faster, lesson.slower):
-            job = (lesson.effect, variant, size, target.name, overrides)
+            job = (lesson.effect, canonical(lesson.effect, variant), size, target.name, overrides)
             if job not in jobs:
                 jobs.append(job)
     return jobs
 
 
 def verdicts(lessons: Sequence[Lesson], totals: Mapping[tuple[str, str, str], float | None], target, size: str,
-             sensitivity: Mapping[tuple[str, str], Sequence[float]]) -> list[LessonVerdict]:
+             sensitivity: Mapping[tuple[str, str], Sequence[float]], canonical=_same) -> list[LessonVerdict]:
     """totals: (effect, variant, target) -> effect total ms; sensitivity: (effect, variant) -> totals of its
     sensitivity job (un-moved first) on `target` at `size`."""
     moves = guess_overrides(target)
@@ -107,8 +112,8 @@ def verdicts(lessons: Sequence[Lesson], totals: Mapping[tuple[str, str, str], fl
     for lesson in lessons:
         ms = {t: (totals.get((lesson.effect, lesson.faster, t)), totals.get((lesson.effect, lesson.slower, t)))
               for t in targets}
-        fast = sensitivity.get((lesson.effect, lesson.faster))
-        slow = sensitivity.get((lesson.effect, lesson.slower))
+        fast = sensitivity.get((lesson.effect, canonical(lesson.effect, lesson.faster)))
+        slow = sensitivity.get((lesson.effect, canonical(lesson.effect, lesson.slower)))
         flips = []
         if fast and slow:
             base = fast[0] < slow[0]

@@ -1,0 +1,195 @@
+"""Review sections about the effects: per-pass ms per target, stall stacks, roofline, the slowest pass's wave
+timeline, the PoCL images, and the talk's lessons measured."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+from tabulate import tabulate  # noqa: E402
+
+from ..targets import load_target  # noqa: E402
+
+
+def _md(frame: pd.DataFrame) -> str:
+    return tabulate(frame, headers="keys", tablefmt="github", showindex=False)
+
+
+def timing_section(measurements: Sequence, out_dir: Path) -> str:
+    """measurements: EffectMeasurement of each effect's default variant on each target."""
+    rows = []
+    for m in measurements:
+        for r in m.passes:
+            rows.append({"effect": m.effect, "pass": r.pass_name, "target": m.target,
+                         "cell": "-" if r.time_ms is None else f"{r.time_ms:.3f} ({r.waves_per_simd}w {r.limiter})"})
+        rows.append({"effect": m.effect, "pass": "**total** (incl. between dispatches)", "target": m.target,
+                     "cell": "-" if m.total_ms is None else f"**{m.total_ms:.3f}**"})
+    frame = pd.DataFrame(rows)
+    order = list(dict.fromkeys(m.target for m in measurements))
+    table = frame.pivot_table(index=["effect", "pass"], columns="target", values="cell", aggfunc="first",
+                              sort=False).reindex(columns=order).reset_index()
+    size = measurements[0].size if measurements else "?"
+    parts = ["## Predicted time per pass (default variants)", "",
+             f"Simulated on the cycle-level model from the emulator's real instruction streams, scene size "
+             f"`{size}`. Cells: ms (waves/SIMD, limiter). The total includes what happens between dispatches "
+             "(drain, cache actions, launch), so it is more than the sum of the passes.", "", _md(table), ""]
+    parts += [f"![ms per pass per target]({_per_pass_plot(measurements, out_dir).name})", ""]
+    parts += [f"![stall stacks]({_stall_plot(measurements, out_dir).name})", ""]
+    parts += [f"![roofline]({_roofline(measurements, out_dir).name})", ""]
+    slowest = _slowest(measurements)
+    if slowest is not None:
+        m, index = slowest
+        from ..timing import plot_timeline
+        path = out_dir / "timeline-slowest.png"
+        plot_timeline(m.sequence.passes[index].result, path)
+        parts += [f"Wave timeline of the slowest pass, {m.effect}:{m.passes[index].pass_name} on {m.target} "
+                  f"({m.passes[index].time_ms:.3f} ms):", "", f"![timeline]({path.name})", ""]
+    return "\n".join(parts)
+
+
+def _slowest(measurements):
+    best = None
+    for m in measurements:
+        if m.sequence is None:
+            continue
+        for i, r in enumerate(m.passes):
+            if r.time_ms is not None and (best is None or r.time_ms > best[0]):
+                best = (r.time_ms, m, i)
+    return None if best is None else best[1:]
+
+
+def _per_pass_plot(measurements, out_dir: Path) -> Path:
+    targets = list(dict.fromkeys(m.target for m in measurements))
+    labels = list(dict.fromkeys(f"{m.effect}:{r.pass_name}" for m in measurements for r in m.passes))
+    values = {(f"{m.effect}:{r.pass_name}", m.target): r.time_ms or 0 for m in measurements for r in m.passes}
+    width = 0.8 / max(1, len(targets))
+    fig, ax = plt.subplots(figsize=(max(9, 0.5 * len(labels) * max(1, len(targets)) / 2), 5))
+    for i, t in enumerate(targets):
+        ax.bar([x + i * width for x in range(len(labels))], [values.get((l, t), 0) for l in labels], width, label=t)
+    ax.set_xticks([x + 0.4 - width / 2 for x in range(len(labels))])
+    ax.set_xticklabels(labels, rotation=60, ha="right", fontsize=7)
+    ax.set_ylabel("predicted time (ms)")
+    ax.set_title("Predicted time per pass and target (default variants)")
+    ax.legend()
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    path = out_dir / "ms-per-pass.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _stall_plot(measurements, out_dir: Path) -> Path:
+    first = measurements[0].target if measurements else ""
+    mine = [(f"{m.effect}:{r.pass_name}", r.stalls) for m in measurements if m.target == first for r in m.passes
+            if r.stalls]
+    categories = list(dict.fromkeys(c for _, s in mine for c in s))
+    fig, ax = plt.subplots(figsize=(max(9, 0.45 * len(mine)), 5))
+    bottom = [0.0] * len(mine)
+    for c in categories:
+        vals = [s.get(c, 0) * 100 for _, s in mine]
+        ax.bar(range(len(mine)), vals, bottom=bottom, label=c)
+        bottom = [b + v for b, v in zip(bottom, vals)]
+    ax.set_xticks(range(len(mine)))
+    ax.set_xticklabels([n for n, _ in mine], rotation=60, ha="right", fontsize=7)
+    ax.set_ylabel("share of wave-slot cycles (%)")
+    ax.set_title(f"Where the wave slots' time goes, per pass on {first} (stall breakdown)")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    path = out_dir / "stall-stacks.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _roofline(measurements, out_dir: Path) -> Path:
+    targets = list(dict.fromkeys(m.target for m in measurements))
+    fig, axes = plt.subplots(1, len(targets), figsize=(5.5 * len(targets), 5), squeeze=False)
+    for ax, name in zip(axes[0], targets):
+        target = load_target(name)
+        ceiling, bandwidth = target.peak_gflops, target.memory.dram_gbps
+        xs = [2 ** e for e in range(-6, 9)]
+        ax.plot(xs, [min(ceiling, bandwidth * x) for x in xs], color="k", label="roof: peak ALU / DRAM")
+        for m in (m for m in measurements if m.target == name and m.sequence is not None):
+            for r, p in zip(m.passes, m.sequence.passes):
+                sim = p.result
+                moved = sim.bytes.get("dram", 0) + sim.bytes.get("esram", 0)
+                if sim.time_ms <= 0 or sim.flops <= 0 or moved <= 0:
+                    continue
+                ax.scatter(sim.flops / moved, sim.flops / (sim.time_ms * 1e6), s=25)
+                ax.annotate(f"{m.effect}:{r.pass_name}", (sim.flops / moved, sim.flops / (sim.time_ms * 1e6)),
+                            fontsize=6)
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
+        ax.set_xlabel("arithmetic intensity (FLOP per DRAM byte)")
+        ax.set_ylabel("achieved GFLOP/s")
+        ax.set_title(f"Roofline on {name} ({ceiling:.0f} GFLOP/s, {bandwidth:g} GB/s)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    path = out_dir / "roofline.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def images_section(results: Sequence, out_dir: Path) -> str:
+    parts = ["## The effects as PoCL renders them", "",
+             "Every pass ran on PoCL and was checked against its numpy reference."]
+    for result in results:
+        parts += ["", f"### {result.effect} ({result.size}): reference check {result.reference_check}", ""]
+        for path in result.outputs:
+            rel = Path(path).resolve().relative_to(out_dir.resolve())
+            parts.append(f"![{result.effect} {Path(path).stem}]({rel.as_posix()})")
+    return "\n".join(parts) + "\n"
+
+
+def lessons_section(verdicts: Sequence, targets: Sequence[str], size: str, sensitivity_size: str) -> str:
+    rows = []
+    for v in verdicts:
+        row = {"lesson (talk)": v.lesson.lesson, "pair (faster? / slower?)":
+               f"{v.lesson.effect}: {v.lesson.faster} / {v.lesson.slower}"}
+        for t in targets:
+            fast, slow = v.ms.get(t, (None, None))
+            row[t] = "-" if fast is None or slow is None else f"{fast:.3f} / {slow:.3f} ({slow / fast:.2f}x)"
+        holds = [v.holds(t) for t in targets]
+        row["talk's claim holds"] = ("yes" if all(h for h in holds) else
+                                     "no" if not any(h for h in holds if h is not None) else
+                                     "on " + ", ".join(t for t, h in zip(targets, holds) if h))
+        if v.sensitivity_runs == 0:
+            row["robust to guesses (+-50%)"] = "not checked"
+        elif not v.flips:
+            row["robust to guesses (+-50%)"] = f"yes ({v.sensitivity_runs} moves)"
+        else:
+            row["robust to guesses (+-50%)"] = "NO: flips with " + ", ".join(
+                f"{f.parameter} x{f.factor:g}" for f in v.flips)
+        rows.append(row)
+    text = ["## Lessons from the talk, measured", "",
+            f"Each lesson is a pair of variants of one effect (scene size `{size}`): the variant the talk says is "
+            "faster, and the one it says is slower. Cells: ms of the faster / slower variant (ratio slower/faster), "
+            "effect totals including the cost between dispatches. Where the model disagrees with the talk it says "
+            "so; no number was tuned to agree.", "",
+            f"Sensitivity: on {verdicts[0].sensitivity_target if verdicts else '-'} at size `{sensitivity_size}`, "
+            "every figure marked as a guess in the target file is moved by -50% and +50%, one at a time; a lesson "
+            "whose winner changes under any move depends on a guess.", "", _md(pd.DataFrame(rows)), ""]
+    dependent = [v for v in verdicts if v.flips]
+    if dependent:
+        text += ["Lessons whose verdict depends on a guessed figure: " +
+                 "; ".join(f"**{v.lesson.id}** ({', '.join(sorted({f.parameter for f in v.flips}))})"
+                           for v in dependent) + ".", ""]
+    disagree = [v for v in verdicts if any(v.holds(t) is False for t in targets)]
+    for v in disagree:
+        worst = [t for t in targets if v.holds(t) is False]
+        text.append(f"- **{v.lesson.id}**: the model disagrees on {', '.join(worst)}. {_why(v)}")
+    return "\n".join(text) + "\n"
+
+
+def _why(verdict) -> str:
+    """The static facts behind a disagreement (registers/occupancy are in the compare tables)."""
+    return (f"The talk: \"{verdict.lesson.quote}\". Run `gcnsim compare {verdict.lesson.effect} --variants "
+            f"{verdict.lesson.faster},{verdict.lesson.slower}` for the per-pass registers, occupancy and stalls "
+            "that explain it.")
