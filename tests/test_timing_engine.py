@@ -154,3 +154,18 @@ def test_bad_inputs_are_named_errors():
     other = program_from_kernel(kernel("valu_fma")[0])
     with pytest.raises(BadInput, match="different compiles"):
         simulate_dispatch(synthetic_trace(other, global_size=64, local_size=64), program, "ps4")
+
+
+def test_cu_sampling_matches_the_full_run_on_uniform_work():
+    compiled, program = kernel("load_chain")
+    trace = synthetic_trace(program, global_size=64 * 18 * 12, local_size=64)
+    full = simulate_dispatch(trace, program, "ps4", kernel=compiled)
+    sampled = simulate_dispatch(trace, program, "ps4", kernel=compiled, cu_sample=2)
+    assert sampled.time_ms == pytest.approx(full.time_ms, rel=0.03)
+    assert (sampled.waves, sampled.workgroups, sampled.wave_instructions) == (full.waves, full.workgroups,
+                                                                              full.wave_instructions)
+    assert sum(sampled.stalls.values()) == sampled.total_wave_cycles
+    assert any("sampled 2 of 18 CUs" in note for note in sampled.notes)
+    seq_full = simulate_sequence([(trace, program, compiled)] * 2, "ps4")
+    seq_sampled = simulate_sequence([(trace, program, compiled)] * 2, "ps4", cu_sample=2)
+    assert seq_sampled.total_ms == pytest.approx(seq_full.total_ms, rel=0.03)
