@@ -153,6 +153,7 @@ class Simulation(IssueLogic):
     def _wave_done(self, w: Wave) -> None:
         group = w.group
         group.live -= 1
+        w.pcs, w.execs, w.mem = (), (), {}     # a finished wave's stream is no longer needed (memory)
         self.end = max(self.end, w.end)
         self.timeline.add(w.placed, w.end, WAVE_CATEGORIES)
         self.waves_done += 1

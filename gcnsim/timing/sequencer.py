@@ -353,9 +353,9 @@ class IssueLogic:
             delay = cu.icache.fetch_delay(line)
             if line != w.line + 1 and delay:
                 penalty += delay
-                self.timeline.add(ready, ready + delay, FETCH)   # the 64-bit penalty shows as issued time
+                self.timeline.add(ready, ready + delay, FETCH)
             w.line = line
-        if penalty:
+        if penalty:                 # (the timeline shows the frequent 64-bit penalty as issued time)
             end = ready + penalty
             end += (simd.index - end) % period
             cells[base + FETCH] += end - ready
