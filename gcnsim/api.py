@@ -90,8 +90,11 @@ class EffectMeasurement:
 
 
 def measure_effect(effect: str, variant: str, size: str, target, *, timing: bool = True,
-                   progress: Callable[[str], None] | None = None) -> EffectMeasurement:
-    """Static figures of every pass, and with `timing` the simulated dispatch sequence on `target`."""
+                   progress: Callable[[str], None] | None = None, cu_sample: int | None = None
+                   ) -> EffectMeasurement:
+    """Static figures of every pass, and with `timing` the simulated dispatch sequence on `target`.
+    `cu_sample=k` simulates k CUs with a k/N share of L2/DRAM/launch (gcnsim.timing sampling; an approximation
+    validated against full runs in benchmarks/bench_timing.py and in the review), None simulates every CU."""
     from effects.runner import INCLUDE_DIRS, pass_launches, source_path
     target = target_of(target)
     compiled = []
@@ -99,7 +102,7 @@ def measure_effect(effect: str, variant: str, size: str, target, *, timing: bool
         kernel = compile_kernel(source_path(spec), target, kernel=spec.kernel, defines=dict(spec.defines),
                                 include_dirs=[str(d) for d in INCLUDE_DIRS])
         compiled.append((spec, launch, kernel, analyse(kernel, target, launch.group_size)))
-    sequence = _simulate_passes(compiled, target, progress) if timing else None
+    sequence = _simulate_passes(compiled, target, progress, cu_sample) if timing else None
     rows = []
     for i, (spec, launch, kernel, occ) in enumerate(compiled):
         sim = sequence.passes[i].result if sequence else None
@@ -114,7 +117,7 @@ def measure_effect(effect: str, variant: str, size: str, target, *, timing: bool
                              sequence)
 
 
-def _simulate_passes(compiled: Sequence, target, progress) -> SequenceResult:
+def _simulate_passes(compiled: Sequence, target, progress, cu_sample: int | None = None) -> SequenceResult:
     items, names = [], []
     for spec, launch, kernel, _ in compiled:
         if progress:
@@ -124,7 +127,7 @@ def _simulate_passes(compiled: Sequence, target, progress) -> SequenceResult:
         names.append(spec.name)
     if progress:
         progress(f"simulate {len(items)} passes on {target.name}")
-    return simulate_sequence(items, target, names=names)
+    return simulate_sequence(items, target, names=names, cu_sample=cu_sample)
 
 
 def _stall_shares(sim: SimResult) -> dict[str, float]:
@@ -133,21 +136,22 @@ def _stall_shares(sim: SimResult) -> dict[str, float]:
 
 
 def _measure_job(job: tuple) -> list[EffectMeasurement]:
-    effect, variant, size, targets, timing = job
+    effect, variant, size, targets, timing, cu_sample = job
     if isinstance(targets, (str, bytes)) or not isinstance(targets, (list, tuple)):
         targets = [targets]
-    return [measure_effect(effect, variant, size, t, timing=timing) for t in targets]
+    return [measure_effect(effect, variant, size, t, timing=timing, cu_sample=cu_sample) for t in targets]
 
 
 def measure_many(jobs: Sequence[tuple], *, timing: bool = True, processes: int | None = None,
-                 progress: Callable[[int, int], None] | None = None) -> list[EffectMeasurement]:
+                 progress: Callable[[int, int], None] | None = None,
+                 cu_sample: int | None = None) -> list[EffectMeasurement]:
     """measure_effect for every (effect, variant, size, target or list of targets), in parallel processes,
     results flattened in job order. A job with several targets emulates each distinct code once. Workers are
     spawned (not forked) so each gets its own PoCL context."""
     import multiprocessing
     import os
     from concurrent.futures import ProcessPoolExecutor
-    work = [(e, v, s, t, timing) for e, v, s, t in jobs]
+    work = [(e, v, s, t, timing, cu_sample) for e, v, s, t in jobs]
     processes = max(1, min(processes or os.cpu_count() or 1, len(work)))
     if processes == 1:
         results = []

@@ -14,6 +14,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--size", default="full", help="effects' scene size: full (default) or small")
     parser.add_argument("--sensitivity-size", default="small",
                         help="scene size of the +-50%% guess sweep (default: small; it re-times each pair 37 times)")
+    parser.add_argument("--cu-sample", type=int, default=2, metavar="K",
+                        help="full-size timings simulate K CUs with a proportional L2/DRAM share (default 2; "
+                             "0 = every CU, slower); the review checks one effect against a full run")
     parser.add_argument("--static-only", action="store_true",
                         help="occupancy and PoCL images only: no emulation, timing or lessons")
 
@@ -32,13 +35,16 @@ def run(args) -> int:
     targets = tuple(t.strip() for t in args.targets.split(",")) if args.targets else CONSOLE_TARGETS
     for name in targets:
         load_target(name)  # unknown names: BadInput listing the valid ones
+    if args.cu_sample < 0:
+        raise BadInput(f"--cu-sample must be 0 (every CU) or a CU count, got {args.cu_sample}")
     if args.jobs is not None and args.jobs < 1:
         raise BadInput(f"--jobs must be at least 1, got {args.jobs}")
     for size in (args.size, args.sensitivity_size):
         if size not in ("small", "full"):
             raise BadInput(f"unknown size '{size}'; valid sizes: small, full")
     options = ReviewOptions(out_dir=out, targets=targets, jobs=args.jobs, size=args.size,
-                            sensitivity_size=args.sensitivity_size, timing=not args.static_only)
+                            sensitivity_size=args.sensitivity_size, timing=not args.static_only,
+                            cu_sample=args.cu_sample or None)
     index = build_review(options, progress=_progress())
     print(f"wrote {index}")
     return 0

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 LESSONS_FILE = Path(__file__).with_name("lessons.toml")
-SENSITIVITY_FACTORS = (0.5, 1.5)
+SENSITIVITY_FACTORS = (0.5, 1.5)   # every guessed figure moves by -50% and +50%
 
 
 @dataclass(frozen=True)
@@ -58,19 +58,25 @@ def load_lessons(path: Path = LESSONS_FILE) -> list[Lesson]:
 
 
 def guess_overrides(target) -> list[tuple[str, float, dict[str, Any]]]:
-    """(parameter, factor, overrides) for every guessed figure at each factor; integers stay integers (>= 1)."""
+    """(group, factor, overrides): the guessed figures of one target-file section (latency.*, l2.*, dispatch.*,
+    ...) moved together by each factor. Sections move as one so the sweep stays affordable (2 runs per section
+    instead of per figure); a flip names the section and its figures. Integers stay integers (>= 1)."""
     from ..targets import target_config
     flat = _flatten(target_config(target))
-    out = []
+    groups: dict[str, list[str]] = {}
     for name in target.guesses():
         value = flat.get(name)
-        if not isinstance(value, (int, float)) or isinstance(value, bool):
-            continue
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            groups.setdefault(name.split(".")[0] if "." in name else name, []).append(name)
+    out = []
+    for section, names in groups.items():
+        label = f"{section} ({', '.join(n.split('.')[-1] for n in names)})" if "." in names[0] else section
         for factor in SENSITIVITY_FACTORS:
-            moved = value * factor
-            if isinstance(value, int):
-                moved = max(1, round(moved))
-            out.append((name, factor, {name: moved}))
+            moved = {}
+            for name in names:
+                value = flat[name] * factor
+                moved[name] = max(1, round(value)) if isinstance(flat[name], int) else value
+            out.append((label, factor, moved))
     return out
 
 

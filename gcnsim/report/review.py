@@ -34,6 +34,7 @@ class ReviewOptions:
     sensitivity_target: str = "ps4"
     jobs: int | None = None
     timing: bool = True
+    cu_sample: int | None = 2    # full-size effects simulate 2 CUs with a proportional L2/DRAM share (checked below)
 
 
 def _md_table(frame: pd.DataFrame) -> str:
@@ -143,7 +144,8 @@ def _timing_and_lessons(options: ReviewOptions, stage) -> list[str]:
                                [(l.effect, _canonical(l.effect, v)) for l in lessons for v in (l.faster, l.slower)]))
     jobs = [(e, v, options.size, all_targets if v == "default" else list(options.lesson_targets))
             for e, v in pairs]
-    measured = measure_many(jobs, processes=options.jobs, progress=stage("emulate + simulate"))
+    sample = options.cu_sample if options.size == "full" else None
+    measured = measure_many(jobs, processes=options.jobs, progress=stage("emulate + simulate"), cu_sample=sample)
     defaults = [m for m in measured if m.variant == "default" and m.target in options.targets]
     by_pair = {(m.effect, m.variant, m.target): m.total_ms for m in measured}
     totals = {}
@@ -156,8 +158,33 @@ def _timing_and_lessons(options: ReviewOptions, stage) -> list[str]:
     sens = totals_many(sjobs, processes=options.jobs, progress=stage("sensitivity (+-50% guesses)"))
     sensitivity = {(job[0], job[1]): result for job, result in zip(sjobs, sens)}
     found = verdicts(lessons, totals, sens_target, options.sensitivity_size, sensitivity, _canonical)
-    return [timing_section(defaults, options.out_dir),
-            lessons_section(found, list(options.lesson_targets), options.size, options.sensitivity_size)]
+    sections = [timing_section(defaults, options.out_dir)]
+    if sample:
+        sections.append(_sampling_check(defaults, options, sample, stage))
+    sections.append(lessons_section(found, list(options.lesson_targets), options.size, options.sensitivity_size))
+    return sections
+
+
+def _sampling_check(defaults, options: ReviewOptions, sample: int, stage) -> str:
+    """The sampled figures above are an approximation: re-run the fog default on the first target in full."""
+    from ..api import measure_many
+    target = options.targets[0]
+    sampled = next((m for m in defaults if m.effect == "fog" and m.target == target), None)
+    if sampled is None:
+        return ""
+    (full,) = measure_many([("fog", "default", options.size, target)], processes=1,
+                           progress=stage("full-CU check"))
+    rows = [{"pass": a.pass_name, f"{sample} CUs sampled (ms)": f"{a.time_ms:.4f}",
+             "every CU (ms)": f"{b.time_ms:.4f}", "difference": f"{(a.time_ms - b.time_ms) / b.time_ms:+.2%}"}
+            for a, b in zip(sampled.passes, full.passes)]
+    rows.append({"pass": "total", f"{sample} CUs sampled (ms)": f"{sampled.total_ms:.4f}",
+                 "every CU (ms)": f"{full.total_ms:.4f}",
+                 "difference": f"{(sampled.total_ms - full.total_ms) / full.total_ms:+.2%}"})
+    return "\n".join([
+        "### How far CU sampling is from simulating every CU", "",
+        f"The full-size timings in this review simulate {sample} CUs of each target with a proportional share of "
+        "the L2, DRAM and wave-launch rate, and scale the counts back (`gcnsim.timing` sampling). The check: fog's "
+        f"default variant on {target}, simulated with every CU.", "", _md_table(pd.DataFrame(rows)), ""])
 
 
 @functools.lru_cache(maxsize=None)
