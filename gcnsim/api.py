@@ -77,6 +77,17 @@ def time_dispatch(kernel: CompiledKernel, launch: Launch, target, *, program: Pr
     return result
 
 
+def compile_passes(effect: str, variant: str, size: str, target) -> list[tuple[Any, Launch, CompiledKernel]]:
+    """Every pass of the effect with its concrete launch (inputs from PoCL) and its kernel compiled for target."""
+    from effects.runner import INCLUDE_DIRS, pass_launches, source_path
+    out = []
+    for spec, launch in pass_launches(effect, variant, size):
+        kernel = compile_kernel(source_path(spec), target, kernel=spec.kernel, defines=dict(spec.defines),
+                                include_dirs=[str(d) for d in INCLUDE_DIRS])
+        out.append((spec, launch, kernel))
+    return out
+
+
 @dataclass(frozen=True)
 class EffectMeasurement:
     effect: str
@@ -95,13 +106,9 @@ def measure_effect(effect: str, variant: str, size: str, target, *, timing: bool
     """Static figures of every pass, and with `timing` the simulated dispatch sequence on `target`.
     `cu_sample=k` simulates k CUs with a k/N share of L2/DRAM/launch (gcnsim.timing sampling; an approximation
     validated against full runs in benchmarks/bench_timing.py and in the review), None simulates every CU."""
-    from effects.runner import INCLUDE_DIRS, pass_launches, source_path
     target = target_of(target)
-    compiled = []
-    for spec, launch in pass_launches(effect, variant, size):
-        kernel = compile_kernel(source_path(spec), target, kernel=spec.kernel, defines=dict(spec.defines),
-                                include_dirs=[str(d) for d in INCLUDE_DIRS])
-        compiled.append((spec, launch, kernel, analyse(kernel, target, launch.group_size)))
+    compiled = [(spec, launch, kernel, analyse(kernel, target, launch.group_size))
+                for spec, launch, kernel in compile_passes(effect, variant, size, target)]
     sequence = _simulate_passes(compiled, target, progress, cu_sample) if timing else None
     rows = []
     for i, (spec, launch, kernel, occ) in enumerate(compiled):
@@ -142,31 +149,34 @@ def _measure_job(job: tuple) -> list[EffectMeasurement]:
     return [measure_effect(effect, variant, size, t, timing=timing, cu_sample=cu_sample) for t in targets]
 
 
+def _parallel(fn: Callable, work: Sequence, processes: int | None, progress) -> list:
+    """fn over work in job order, in spawned processes (each gets its own PoCL context), or inline for one."""
+    import multiprocessing
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+    processes = max(1, min(processes or os.cpu_count() or 1, len(work)))
+    if processes == 1:
+        return _collect(map(fn, work), len(work), progress)
+    with ProcessPoolExecutor(max_workers=processes, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return _collect(pool.map(fn, work), len(work), progress)
+
+
+def _collect(mapped, total: int, progress) -> list:
+    results = []
+    for i, result in enumerate(mapped, start=1):
+        results.append(result)
+        if progress:
+            progress(i, total)
+    return results
+
+
 def measure_many(jobs: Sequence[tuple], *, timing: bool = True, processes: int | None = None,
                  progress: Callable[[int, int], None] | None = None,
                  cu_sample: int | None = None) -> list[EffectMeasurement]:
     """measure_effect for every (effect, variant, size, target or list of targets), in parallel processes,
-    results flattened in job order. A job with several targets emulates each distinct code once. Workers are
-    spawned (not forked) so each gets its own PoCL context."""
-    import multiprocessing
-    import os
-    from concurrent.futures import ProcessPoolExecutor
+    results flattened in job order. A job with several targets emulates each distinct code once."""
     work = [(e, v, s, t, timing, cu_sample) for e, v, s, t in jobs]
-    processes = max(1, min(processes or os.cpu_count() or 1, len(work)))
-    if processes == 1:
-        results = []
-        for i, job in enumerate(work, start=1):
-            results.extend(_measure_job(job))
-            if progress:
-                progress(i, len(work))
-        return results
-    with ProcessPoolExecutor(max_workers=processes, mp_context=multiprocessing.get_context("spawn")) as pool:
-        results = []
-        for i, result in enumerate(pool.map(_measure_job, work), start=1):
-            results.extend(result)
-            if progress:
-                progress(i, len(work))
-        return results
+    return [m for group in _parallel(_measure_job, work, processes, progress) for m in group]
 
 
 def measure_kernel(source, launch: Launch, target, *, label: str | None = None, kernel: str | None = None,
@@ -187,13 +197,10 @@ def totals_under_overrides(effect: str, variant: str, size: str, target,
                            overrides: Sequence[Mapping[str, Any]]) -> list[float]:
     """The effect's total ms on `target` with each set of target-field overrides (what-if / sensitivity). The
     passes are compiled and emulated once; only the timing model runs per override."""
-    from effects.runner import INCLUDE_DIRS, pass_launches, source_path
     from .targets import with_overrides
     target = target_of(target)
     items, names = [], []
-    for spec, launch in pass_launches(effect, variant, size):
-        kernel = compile_kernel(source_path(spec), target, kernel=spec.kernel, defines=dict(spec.defines),
-                                include_dirs=[str(d) for d in INCLUDE_DIRS])
+    for spec, launch, kernel in compile_passes(effect, variant, size, target):
         program = parse(kernel, target)
         items.append((emulate(kernel, launch, program).trace, program, kernel))
         names.append(spec.name)
@@ -207,14 +214,4 @@ def _totals_job(job):
 def totals_many(jobs: Sequence[tuple], *, processes: int | None = None,
                 progress: Callable[[int, int], None] | None = None) -> list[list[float]]:
     """totals_under_overrides for every (effect, variant, size, target, overrides) job, in spawned processes."""
-    import multiprocessing
-    import os
-    from concurrent.futures import ProcessPoolExecutor
-    processes = max(1, min(processes or os.cpu_count() or 1, len(jobs)))
-    with ProcessPoolExecutor(max_workers=processes, mp_context=multiprocessing.get_context("spawn")) as pool:
-        out = []
-        for i, result in enumerate(pool.map(_totals_job, jobs), start=1):
-            out.append(result)
-            if progress:
-                progress(i, len(jobs))
-        return out
+    return _parallel(_totals_job, list(jobs), processes, progress)

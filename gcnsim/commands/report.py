@@ -1,10 +1,10 @@
 """gcnsim report [--out DIR]: the optimisation review of the whole suite (the main job, `make report`)."""
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from ..errors import BadInput
+from .progress import counter
 
 
 def add_arguments(parser) -> None:
@@ -51,17 +51,13 @@ def run(args) -> int:
 
 
 def _progress():
-    if not sys.stderr.isatty():
+    """A bar per stage of the review (compile, PoCL, emulate + simulate, sensitivity), on a terminal only."""
+    if counter("probe") is None:
         return None
-    from tqdm import tqdm
     bars = {}
 
     def update(stage: str, done: int, total: int) -> None:
-        bar = bars.get(stage)
-        if bar is None:
-            bar = bars[stage] = tqdm(total=total, desc=stage, file=sys.stderr, leave=False)
-        bar.n = done
-        bar.refresh()
-        if done >= total:
-            bar.close()
+        if stage not in bars:
+            bars[stage] = counter(stage)
+        bars[stage](done, total)
     return update
