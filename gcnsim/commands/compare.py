@@ -15,6 +15,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print a JSON list of rows")
     parser.add_argument("--plot", help="write grouped bars of ms per pass and variant to this PNG")
     parser.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
+    parser.add_argument("--cu-sample", type=int, default=0, metavar="K",
+                        help="simulate K CUs with a proportional L2/DRAM share (faster, approximate; default 0 = "
+                             "every CU)")
 
 
 def _split(text: str, what: str) -> list[str]:
@@ -38,7 +41,10 @@ def run(args) -> int:
         raise BadInput(f"--plot {args.plot}: folder {Path(args.plot).parent} does not exist")
     # one job per variant over all targets: targets that share code (ps4, xb1) share one emulation
     jobs = [(effect.name, v, args.size, [t.name for t in targets]) for v in variants]
-    results = measure_many(jobs, processes=args.jobs, progress=counter(f"compare {effect.name}"))
+    if args.cu_sample < 0:
+        raise BadInput(f"--cu-sample must be 0 (every CU) or a CU count, got {args.cu_sample}")
+    results = measure_many(jobs, processes=args.jobs, progress=counter(f"compare {effect.name}"),
+                           cu_sample=args.cu_sample or None)
     if args.plot:
         compare.plot(results, Path(args.plot))
     if args.json:
