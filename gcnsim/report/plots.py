@@ -32,12 +32,20 @@ def occupancy_vs_vgprs(rows: Sequence[StaticRow], target, path: Path) -> Path:
         if chosen:
             ax.scatter([r.vgprs for r in chosen], [r.waves_per_simd for r in chosen], marker=marker, s=40,
                        zorder=3, label=f"kernel limited by {limiter}")
-    for i, r in enumerate(mine):
-        ax.annotate(r.kernel, (r.vgprs, r.waves_per_simd), fontsize=6, rotation=30,
-                    xytext=(3, 4 + 6 * (i % 3)), textcoords="offset points")
+    # One label per spot: kernels at the same (VGPRs, waves) share it ("name +N"); kernels at the wave-slot
+    # maximum are many and unlimited, so they are counted in the title instead of labelled.
+    spots: dict[tuple[int, int], list[str]] = {}
+    for r in mine:
+        if r.limiter != "waves":
+            spots.setdefault((r.vgprs, r.waves_per_simd), []).append(r.kernel)
+    for i, ((x, y), names) in enumerate(sorted(spots.items())):
+        label = names[0] + (f" +{len(names) - 1}" if len(names) > 1 else "")
+        ax.annotate(label, (x, y), fontsize=6, rotation=25, xytext=(4, 3 + 7 * (i % 2)), textcoords="offset points")
     ax.set_xlabel("VGPRs per work-item (compiler's count)")
     ax.set_ylabel("waves per SIMD")
-    ax.set_title(f"Occupancy vs VGPRs on {target.name} ({target.generation}, {target.mcpu}): every kernel in shaders/")
+    at_max = sum(1 for r in mine if r.limiter == "waves")
+    ax.set_title(f"Occupancy vs VGPRs on {target.name} ({target.generation}, {target.mcpu}): {len(mine)} kernels "
+                 f"in shaders/ ({at_max} at the wave-slot maximum, unlabelled)", fontsize=10)
     ax.set_xlim(0, max(130, max((r.vgprs for r in mine), default=0) + 10))
     ax.set_ylim(0, target.cu.wave_slots_per_simd + 1)
     ax.grid(alpha=0.3)
