@@ -3,7 +3,7 @@ timeline, the PoCL images, and the talk's lessons measured."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import matplotlib
 
@@ -28,15 +28,17 @@ def timing_section(measurements: Sequence, out_dir: Path) -> str:
                          "cell": "-" if r.time_ms is None else f"{r.time_ms:.3f} ({r.waves_per_simd}w {r.limiter})"})
         rows.append({"effect": m.effect, "pass": "**total** (incl. between dispatches)", "target": m.target,
                      "cell": "-" if m.total_ms is None else f"**{m.total_ms:.3f}**"})
-    frame = pd.DataFrame(rows)
     order = list(dict.fromkeys(m.target for m in measurements))
-    table = frame.pivot_table(index=["effect", "pass"], columns="target", values="cell", aggfunc="first",
-                              sort=False).reindex(columns=order).reset_index()
+    cells = {(r["effect"], r["pass"], r["target"]): r["cell"] for r in rows}
+    keys = list(dict.fromkeys((r["effect"], r["pass"]) for r in rows))   # passes in order, then the total
+    table = pd.DataFrame([{"effect": e, "pass": p, **{t: cells.get((e, p, t), "-") for t in order}}
+                          for e, p in keys])
     size = measurements[0].size if measurements else "?"
     parts = ["## Predicted time per pass (default variants)", "",
              f"Simulated on the cycle-level model from the emulator's real instruction streams, scene size "
              f"`{size}`. Cells: ms (waves/SIMD, limiter). The total includes what happens between dispatches "
              "(drain, cache actions, launch), so it is more than the sum of the passes.", "", _md(table), ""]
+    parts += [anchors_section(measurements)]
     parts += [f"![ms per pass per target]({_per_pass_plot(measurements, out_dir).name})", ""]
     parts += [f"![stall stacks]({_stall_plot(measurements, out_dir).name})", ""]
     parts += [f"![roofline]({_roofline(measurements, out_dir).name})", ""]
@@ -49,6 +51,29 @@ def timing_section(measurements: Sequence, out_dir: Path) -> str:
         parts += [f"Wave timeline of the slowest pass, {m.effect}:{m.passes[index].pass_name} on {m.target} "
                   f"({m.passes[index].time_ms:.3f} ms):", "", f"![timeline]({path.name})", ""]
     return "\n".join(parts)
+
+
+def anchors_section(measurements: Sequence, targets: Sequence[str] = ("ps4", "xb1")) -> str:
+    """The talk's published costs next to the model's (anchors.toml); a sanity check, not a calibration."""
+    import tomllib
+    anchors = tomllib.loads((Path(__file__).with_name("anchors.toml")).read_text())["anchor"]
+    by_key = {(m.effect, m.target): m for m in measurements}
+    rows = []
+    for a in anchors:
+        row = {"what": a["what"], "the talk (PS4 / Xbox One)": a["talk"]}
+        for t in targets:
+            m = by_key.get((a["effect"], t))
+            if m is None:
+                row[f"model {t}"] = "-"
+                continue
+            ms = m.total_ms if not a["passes"] else sum(r.time_ms or 0 for r in m.passes if r.pass_name in a["passes"])
+            row[f"model {t}"] = f"{ms:.3f} ms ({ms / a['talk_ms']:.1f}x)"
+        rows.append(row)
+    return "\n".join(["### Against the talk's published costs", "",
+                      "The talk's own figures (its 2013 engine, its scenes, its resolutions) next to the model on "
+                      "this project's procedural scenes; the ratio is model / talk. They are anchors for the "
+                      "whole model's plausibility, not targets: nothing was tuned to them.", "",
+                      _md(pd.DataFrame(rows)), ""])
 
 
 def _slowest(measurements):
@@ -98,7 +123,8 @@ def _stall_plot(measurements, out_dir: Path) -> Path:
     ax.set_xticklabels([n for n, _ in mine], rotation=60, ha="right", fontsize=7)
     ax.set_ylabel("share of wave-slot cycles (%)")
     ax.set_title(f"Where the wave slots' time goes, per pass on {first} (stall breakdown)")
-    ax.legend(fontsize=7, ncol=2)
+    if categories:
+        ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     path = out_dir / "stall-stacks.png"
     fig.savefig(path, dpi=110)
@@ -148,48 +174,89 @@ def images_section(results: Sequence, out_dir: Path) -> str:
     return "\n".join(parts) + "\n"
 
 
-def lessons_section(verdicts: Sequence, targets: Sequence[str], size: str, sensitivity_size: str) -> str:
-    rows = []
+TIE_FRACTION = 0.01  # a reporting choice, not hardware: closer than 1% is a tie, not a winner
+
+
+def _verdict(fast: float | None, slow: float | None) -> str | None:
+    if fast is None or slow is None:
+        return None
+    if abs(slow - fast) <= TIE_FRACTION * max(fast, slow):
+        return "tie"
+    return "yes" if fast < slow else "no"
+
+
+def lessons_section(verdicts: Sequence, targets: Sequence[str], size: str, sensitivity_size: str,
+                    statics: Mapping | None = None) -> str:
+    """statics: (effect, variant as named in the lesson) -> that variant's PassMeasurements on targets[0]."""
+    rows, groups = [], {}
     for v in verdicts:
         row = {"lesson (talk)": v.lesson.lesson, "pair (faster? / slower?)":
                f"{v.lesson.effect}: {v.lesson.faster} / {v.lesson.slower}"}
+        found = []
         for t in targets:
             fast, slow = v.ms.get(t, (None, None))
             row[t] = "-" if fast is None or slow is None else f"{fast:.3f} / {slow:.3f} ({slow / fast:.2f}x)"
-        holds = [v.holds(t) for t in targets]
-        row["talk's claim holds"] = ("yes" if all(h for h in holds) else
-                                     "no" if not any(h for h in holds if h is not None) else
-                                     "on " + ", ".join(t for t, h in zip(targets, holds) if h))
+            found.append(_verdict(fast, slow))
+        known = [f for f in found if f is not None]
+        row["talk's claim holds"] = (known[0] if known and all(f == known[0] for f in known) else
+                                     ", ".join(f"{t}: {f}" for t, f in zip(targets, found) if f))
+        for f in v.flips:
+            groups[f.parameter.split(" ")[0]] = f.parameter
         if v.sensitivity_runs == 0:
-            row["robust to guesses (+-50%)"] = "not checked"
+            row["winner robust to guesses (+-50%)"] = "not checked"
         elif not v.flips:
-            row["robust to guesses (+-50%)"] = f"yes ({v.sensitivity_runs} moves)"
+            row["winner robust to guesses (+-50%)"] = f"yes ({v.sensitivity_runs} moves)"
         else:
-            row["robust to guesses (+-50%)"] = "NO: flips with " + ", ".join(
-                f"{f.parameter} x{f.factor:g}" for f in v.flips)
+            row["winner robust to guesses (+-50%)"] = "NO: flips with " + ", ".join(
+                f"{f.parameter.split(' ')[0]} x{f.factor:g}" for f in v.flips)
         rows.append(row)
     text = ["## Lessons from the talk, measured", "",
             f"Each lesson is a pair of variants of one effect (scene size `{size}`): the variant the talk says is "
             "faster, and the one it says is slower. Cells: ms of the faster / slower variant (ratio slower/faster), "
-            "effect totals including the cost between dispatches. Where the model disagrees with the talk it says "
-            "so; no number was tuned to agree.", "",
-            f"Sensitivity: on {verdicts[0].sensitivity_target if verdicts else '-'} at size `{sensitivity_size}`, "
-            "every figure marked as a guess in the target file is moved by -50% and +50%, one at a time; a lesson "
-            "whose winner changes under any move depends on a guess.", "", _md(pd.DataFrame(rows)), ""]
-    dependent = [v for v in verdicts if v.flips]
+            f"effect totals including the cost between dispatches; closer than {TIE_FRACTION:.0%} is a tie. Where "
+            "the model disagrees with the talk it says so; no number was tuned to agree.", "",
+            f"Sensitivity: on {verdicts[0].sensitivity_target if verdicts else '-'} at size `{sensitivity_size}`, the "
+            "figures marked as guesses in the target file are moved by -50% and by +50%, one target-file section at "
+            "a time (all guessed figures of the section together); a lesson whose winner changes under any move "
+            "depends on a guess. A tie that flips is expected: its two variants cost the same.", "",
+            _md(pd.DataFrame(rows)), ""]
+    if groups:
+        text += ["Guessed figures per section: " + "; ".join(f"`{g}`" for g in groups.values()) + ".", ""]
+    dependent = [v for v in verdicts if v.flips and _verdict(*v.ms.get(targets[0], (None, None))) != "tie"]
     if dependent:
-        text += ["Lessons whose verdict depends on a guessed figure: " +
-                 "; ".join(f"**{v.lesson.id}** ({', '.join(sorted({f.parameter for f in v.flips}))})"
+        text += ["Lessons whose winner depends on a guessed figure (not counting ties): " +
+                 "; ".join(f"**{v.lesson.id}** ({', '.join(sorted({f.parameter.split(' ')[0] for f in v.flips}))})"
                            for v in dependent) + ".", ""]
-    disagree = [v for v in verdicts if any(v.holds(t) is False for t in targets)]
+    disagree = [v for v in verdicts if any(_verdict(*v.ms.get(t, (None, None))) in ("no", "tie") for t in targets)]
+    if disagree:
+        text += ["### Where the model does not confirm the talk, and why", "",
+                 f"Per pass on {targets[0]}: VGPRs / SGPRs, waves per SIMD and ms of each variant "
+                 "(the passes where they differ).", ""]
     for v in disagree:
-        worst = [t for t in targets if v.holds(t) is False]
-        text.append(f"- **{v.lesson.id}**: the model disagrees on {', '.join(worst)}. {_why(v)}")
+        where = [f"{t} ({_verdict(*v.ms.get(t, (None, None)))})" for t in targets
+                 if _verdict(*v.ms.get(t, (None, None))) in ("no", "tie")]
+        text.append(f"- **{v.lesson.id}** — not confirmed on {', '.join(where)}. The talk: \"{v.lesson.quote}\". "
+                    + _why(v, statics or {}))
     return "\n".join(text) + "\n"
 
 
-def _why(verdict) -> str:
-    """The static facts behind a disagreement (registers/occupancy are in the compare tables)."""
-    return (f"The talk: \"{verdict.lesson.quote}\". Run `gcnsim compare {verdict.lesson.effect} --variants "
-            f"{verdict.lesson.faster},{verdict.lesson.slower}` for the per-pass registers, occupancy and stalls "
-            "that explain it.")
+def _why(verdict, statics: Mapping) -> str:
+    """The static facts behind a disagreement: the passes whose registers, occupancy or time differ."""
+    lesson = verdict.lesson
+    fast, slow = statics.get((lesson.effect, lesson.faster)), statics.get((lesson.effect, lesson.slower))
+    if not fast or not slow:
+        return f"See `gcnsim compare {lesson.effect} --variants {lesson.faster},{lesson.slower}`."
+    by_name = {r.pass_name: r for r in slow}
+    parts = []
+    for a in fast:
+        b = by_name.get(a.pass_name)
+        if b is None:
+            parts.append(f"{a.pass_name} only in {lesson.faster}")
+            continue
+        if (a.vgprs, a.sgprs, a.waves_per_simd) != (b.vgprs, b.sgprs, b.waves_per_simd) or (
+                a.time_ms and b.time_ms and abs(a.time_ms - b.time_ms) > TIE_FRACTION * max(a.time_ms, b.time_ms)):
+            parts.append(f"{a.pass_name}: {lesson.faster} {a.vgprs}/{a.sgprs}, {a.waves_per_simd} waves "
+                         f"({a.limiter}), {a.time_ms:.3f} ms vs {lesson.slower} {b.vgprs}/{b.sgprs}, "
+                         f"{b.waves_per_simd} waves ({b.limiter}), {b.time_ms:.3f} ms")
+    parts += [f"{r.pass_name} only in {lesson.slower}" for r in slow if r.pass_name not in {a.pass_name for a in fast}]
+    return ("In the model: " + "; ".join(parts) + ".") if parts else "Both variants compile to the same resources."

@@ -161,7 +161,12 @@ def _timing_and_lessons(options: ReviewOptions, stage) -> list[str]:
     sections = [timing_section(defaults, options.out_dir)]
     if sample:
         sections.append(_sampling_check(defaults, options, sample, stage))
-    sections.append(lessons_section(found, list(options.lesson_targets), options.size, options.sensitivity_size))
+    first = options.lesson_targets[0]
+    by_variant = {(m.effect, m.variant): m.passes for m in measured if m.target == first}
+    statics = {(l.effect, v): by_variant.get((l.effect, _canonical(l.effect, v)))
+               for l in lessons for v in (l.faster, l.slower)}
+    sections.append(lessons_section(found, list(options.lesson_targets), options.size, options.sensitivity_size,
+                                    statics))
     return sections
 
 

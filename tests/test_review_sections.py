@@ -1,0 +1,52 @@
+"""The review's lesson and anchor sections on hand-made measurements (no simulation)."""
+from gcnsim.api import EffectMeasurement
+from gcnsim.report.effect_sections import anchors_section, lessons_section, timing_section
+from gcnsim.report.lessons import Flip, Lesson, LessonVerdict
+from gcnsim.report.measurement import PassMeasurement
+
+LESSON = Lesson(id="unroll4-vs-loop", lesson="Partial x4 unrolling wins", quote="batch 4 reads", effect="pom",
+                faster="unroll4", slower="loop")
+
+
+def _row(variant, vgprs, waves, ms, target="ps4", name="pom"):
+    return PassMeasurement(effect="pom", variant=variant, pass_name=name, target=target, vgprs=vgprs, sgprs=50,
+                           lds_bytes=0, waves_per_simd=waves, limiter="vgprs", time_ms=ms)
+
+
+def _verdict(fast_ms, slow_ms, flips=()):
+    return LessonVerdict(LESSON, {"ps4": (fast_ms, slow_ms), "xb1": (fast_ms * 2, slow_ms * 2)}, tuple(flips),
+                         "ps4", 18)
+
+
+def test_a_confirmed_lesson_reads_yes_and_robust():
+    text = lessons_section([_verdict(0.6, 0.75)], ["ps4", "xb1"], "full", "small")
+    assert "| yes " in text and "yes (18 moves)" in text and "0.600 / 0.750 (1.25x)" in text
+    assert "does not confirm" not in text
+
+
+def test_a_contradicted_lesson_is_explained_from_the_passes():
+    statics = {("pom", "unroll4"): [_row("unroll4", 32, 8, 0.8)], ("pom", "loop"): [_row("loop", 23, 9, 0.7)]}
+    flip = Flip("latency (vmem_cycles)", 1.5, 0.5, 0.4)
+    text = lessons_section([_verdict(0.8, 0.7, [flip])], ["ps4", "xb1"], "full", "small", statics)
+    assert "| no " in text and "NO: flips with latency x1.5" in text
+    assert "not confirmed on ps4 (no), xb1 (no)" in text
+    assert "pom: unroll4 32/50, 8 waves (vgprs), 0.800 ms vs loop 23/50, 9 waves (vgprs), 0.700 ms" in text
+    assert "`latency (vmem_cycles)`" in text
+
+
+def test_near_equal_variants_are_a_tie():
+    text = lessons_section([_verdict(0.700, 0.703)], ["ps4", "xb1"], "full", "small")
+    assert "| tie " in text and "(tie)" in text
+
+
+def test_anchor_and_timing_tables_keep_pass_order_and_totals():
+    passes = (_row("default", 32, 8, 0.5, name="a"), _row("default", 32, 8, 0.25, name="b"))
+    m = EffectMeasurement("ssr", "default", "full", "ps4", passes, 0.8, 0.75, None)
+    anchors = anchors_section([m], ["ps4"])
+    assert "screen-space reflections, whole effect" in anchors and "0.800 ms (0.5x)" in anchors
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as folder:
+        text = timing_section([m], Path(folder))
+    lines = [l for l in text.splitlines() if l.startswith("| ssr")]
+    assert [l.split("|")[2].strip() for l in lines] == ["a", "b", "**total** (incl. between dispatches)"]
