@@ -115,9 +115,10 @@ def _stall_plot(measurements, out_dir: Path) -> Path:
     categories = list(dict.fromkeys(c for _, s in mine for c in s))
     fig, ax = plt.subplots(figsize=(max(9, 0.45 * len(mine)), 5))
     bottom = [0.0] * len(mine)
-    for c in categories:
+    colours = plt.get_cmap("tab20").colors  # more categories than the default 10-colour cycle
+    for i, c in enumerate(categories):
         vals = [s.get(c, 0) * 100 for _, s in mine]
-        ax.bar(range(len(mine)), vals, bottom=bottom, label=c)
+        ax.bar(range(len(mine)), vals, bottom=bottom, label=c, color=colours[i % len(colours)])
         bottom = [b + v for b, v in zip(bottom, vals)]
     ax.set_xticks(range(len(mine)))
     ax.set_xticklabels([n for n, _ in mine], rotation=60, ha="right", fontsize=7)
