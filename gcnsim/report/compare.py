@@ -81,9 +81,7 @@ def rows(measurements: Sequence) -> list[dict]:
 
 
 def plot(measurements: Sequence, path: Path) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import plt, save_figure  # plots selects the Agg backend first
     targets = list(dict.fromkeys(m.target for m in measurements))
     fig, axes = plt.subplots(1, len(targets), figsize=(5 + 4 * len(targets), 5), squeeze=False)
     for ax, target in zip(axes[0], targets):
@@ -106,7 +104,4 @@ def plot(measurements: Sequence, path: Path) -> Path:
         ax.set_title(f"{mine[0].effect} on {target}: ms per pass (labels: waves/SIMD)")
         ax.legend(fontsize=8)
         ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

@@ -13,6 +13,7 @@ import pandas as pd  # noqa: E402
 from tabulate import tabulate  # noqa: E402
 
 from ..targets import load_target  # noqa: E402
+from .plots import save_figure  # noqa: E402
 
 
 def _md(frame: pd.DataFrame) -> str:
@@ -101,11 +102,7 @@ def _per_pass_plot(measurements, out_dir: Path) -> Path:
     ax.set_title("Predicted time per pass and target (default variants)")
     ax.legend()
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    path = out_dir / "ms-per-pass.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, out_dir / "ms-per-pass.png")
 
 
 def _stall_plot(measurements, out_dir: Path) -> Path:
@@ -126,11 +123,7 @@ def _stall_plot(measurements, out_dir: Path) -> Path:
     ax.set_title(f"Where the wave slots' time goes, per pass on {first} (stall breakdown)")
     if categories:
         ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    path = out_dir / "stall-stacks.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, out_dir / "stall-stacks.png")
 
 
 def _roofline(measurements, out_dir: Path) -> Path:
@@ -157,11 +150,7 @@ def _roofline(measurements, out_dir: Path) -> Path:
         ax.set_title(f"Roofline on {name} ({ceiling:.0f} GFLOP/s, {bandwidth:g} GB/s)")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    path = out_dir / "roofline.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, out_dir / "roofline.png")
 
 
 def images_section(results: Sequence, out_dir: Path) -> str:

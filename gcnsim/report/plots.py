@@ -13,6 +13,14 @@ from ..occupancy import occupancy  # noqa: E402
 from .suite import StaticRow  # noqa: E402
 
 
+def save_figure(fig, path: Path) -> Path:
+    """Every review plot ends the same way: tight layout, one resolution, the figure freed."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def vgpr_curve(target, max_vgprs: int = 256) -> tuple[list[int], list[int]]:
     """Waves/SIMD against VGPRs from the hardware rule itself (SGPRs and LDS kept out of the way)."""
     xs = list(range(1, max_vgprs + 1))
@@ -50,10 +58,7 @@ def occupancy_vs_vgprs(rows: Sequence[StaticRow], target, path: Path) -> Path:
     ax.set_ylim(0, target.cu.wave_slots_per_simd + 1)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def waves_per_kernel(rows: Sequence[StaticRow], targets: Sequence[str], path: Path) -> Path:
@@ -71,7 +76,4 @@ def waves_per_kernel(rows: Sequence[StaticRow], targets: Sequence[str], path: Pa
     ax.set_title("Occupancy of every kernel per target (hardware rule)")
     ax.legend(fontsize=8)
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
