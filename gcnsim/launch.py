@@ -75,6 +75,17 @@ class Launch:
     def num_groups(self) -> tuple[int, ...]:
         return tuple(g // l for g, l in zip(self.global_size, self.local_size))
 
+    def check_grid(self, where: str) -> None:
+        """The grid rules both PoCL and the emulator rely on; `where` names the source or launch for the message."""
+        from .errors import BadInput
+        if len(self.global_size) != len(self.local_size) or not 1 <= len(self.global_size) <= 3:
+            raise BadInput(f"{where}: kernel {self.kernel}: global {self.global_size} and local {self.local_size} "
+                           "need the same number (1-3) of dimensions")
+        for g, l in zip(self.global_size, self.local_size):
+            if l <= 0 or g % l:
+                raise BadInput(f"{where}: kernel {self.kernel}: global size {self.global_size} is not a multiple "
+                               f"of local size {self.local_size}")
+
     def arg(self, name: str) -> KernelArg:
         for a in self.args:
             if a.name == name:

@@ -152,13 +152,7 @@ def _kernel(program, name: str, source_path):
 
 
 def _check_sizes(launch: Launch, source_path) -> None:
-    if len(launch.global_size) != len(launch.local_size) or not 1 <= len(launch.global_size) <= 3:
-        raise BadInput(f"{source_path}: kernel {launch.kernel}: global {launch.global_size} and local "
-                       f"{launch.local_size} need the same number (1-3) of dimensions")
-    for g, l in zip(launch.global_size, launch.local_size):
-        if l <= 0 or g % l:
-            raise BadInput(f"{source_path}: kernel {launch.kernel}: global size {launch.global_size} is not a "
-                           f"multiple of local size {launch.local_size}")
+    launch.check_grid(str(source_path))
 
 
 def _device_arg(cl, ctx, arg, kernel_name: str):

@@ -128,10 +128,7 @@ def _check_supported(kernel: CompiledKernel, res: abi.ProgramResources, launch: 
     if res.user_sgprs != 2:
         raise UnsupportedInstruction(f"kernel {kernel.name}: {res.user_sgprs} user SGPRs; the emulator knows the "
                                      f"amdgcn-- layout with 2 (the kernel-argument pointer)")
-    for g, l in zip(launch.global_size, launch.local_size):
-        if l <= 0 or g % l:
-            raise BadInput(f"launch of {launch.kernel}: global size {launch.global_size} is not a multiple of "
-                           f"local size {launch.local_size}")
+    launch.check_grid(f"kernel {kernel.name} (emulator)")
 
 
 def _lay_out_memory(run: _Run, kernel: CompiledKernel, launch: Launch) -> dict[str, int]:
