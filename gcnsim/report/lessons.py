@@ -61,8 +61,8 @@ def guess_overrides(target) -> list[tuple[str, float, dict[str, Any]]]:
     """(group, factor, overrides): the guessed figures of one target-file section (latency.*, l2.*, dispatch.*,
     ...) moved together by each factor. Sections move as one so the sweep stays affordable (2 runs per section
     instead of per figure); a flip names the section and its figures. Integers stay integers (>= 1)."""
-    from ..targets import target_config
-    flat = _flatten(target_config(target))
+    from ..targets import flat_target_config
+    flat = flat_target_config(target)
     groups: dict[str, list[str]] = {}
     for name in target.guesses():
         value = flat.get(name)
@@ -78,17 +78,6 @@ def guess_overrides(target) -> list[tuple[str, float, dict[str, Any]]]:
                 moved[name] = max(1, round(value)) if isinstance(flat[name], int) else value
             out.append((label, factor, moved))
     return out
-
-
-def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    flat = {}
-    for key, value in tree.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            flat.update(_flatten(value, name + "."))
-        else:
-            flat[name] = value
-    return flat
 
 
 def _same(effect: str, variant: str) -> str:

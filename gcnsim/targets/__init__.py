@@ -230,6 +230,11 @@ def _validate(target: Target, where: Any) -> None:
                 raise BadInput(f"{where}: '{dotted}' must be {need}, got {value}")
 
 
+def flat_target_config(target: Target) -> dict[str, Any]:
+    """target_config as dotted paths ("l2.latency_cycles" -> value), the names with_overrides and guesses() use."""
+    return _flatten(target_config(target))
+
+
 def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key, value in tree.items():
