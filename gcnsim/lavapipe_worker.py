@@ -13,52 +13,30 @@ import json
 import os
 import sys
 
+# Run as a script, this folder is sys.path[0]; the repository root goes first instead, for the Vulkan setup shared
+# with RADV's worker (gcnsim/compile/vk_common.py).
 _HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
+sys.path[:] = [os.path.dirname(_HERE)] + [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
 
 try:
     import numpy as np  # noqa: E402
     import vulkan as vk  # noqa: E402
+
+    from gcnsim.compile import vk_common as vkc  # noqa: E402
 except (ImportError, OSError) as _missing:
     print(json.dumps({"error": f"python Vulkan binding unusable ({_missing}): install the PyPI package vulkan and "
                                f"the Debian packages libvulkan1 mesa-vulkan-drivers"}))
     sys.exit(4)
 
-DESCRIPTOR_TYPES = {
-    "uniform_buffer": vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
-    "storage_buffer": vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-    "sampled_image": vk.VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE,
-    "sampler": vk.VK_DESCRIPTOR_TYPE_SAMPLER,
-    "combined_image_sampler": vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
-    "storage_image": vk.VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
-    "uniform_texel_buffer": vk.VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-    "storage_texel_buffer": vk.VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER,
-}
-
-
-def _text(value) -> str:
-    return vk.ffi.string(value).decode("utf-8", "replace") if isinstance(value, vk.ffi.CData) else str(value)
-
-
-class WorkerError(Exception):
-    """Vulkan refused a step; the message names it."""
+DESCRIPTOR_TYPES = vkc.DESCRIPTOR_TYPES
+WorkerError = vkc.WorkerError
 
 
 def _device():
-    app = vk.VkApplicationInfo(pApplicationName="gcnsim", applicationVersion=1, pEngineName="gcnsim",
-                               engineVersion=1, apiVersion=vk.VK_MAKE_VERSION(1, 1, 0))
-    instance = vk.vkCreateInstance(vk.VkInstanceCreateInfo(pApplicationInfo=app, enabledExtensionCount=0,
-                                                           enabledLayerCount=0), None)
-    devices = vk.vkEnumeratePhysicalDevices(instance)
-    if not devices:
-        raise WorkerError("no Vulkan physical device (is lvp_icd.x86_64.json from mesa-vulkan-drivers installed?)")
-    phys = devices[0]
-    families = vk.vkGetPhysicalDeviceQueueFamilyProperties(phys)
-    family = next((i for i, f in enumerate(families) if f.queueFlags & vk.VK_QUEUE_COMPUTE_BIT), 0)
-    queue_info = vk.VkDeviceQueueCreateInfo(queueFamilyIndex=family, queueCount=1, pQueuePriorities=[1.0])
-    device = vk.vkCreateDevice(phys, vk.VkDeviceCreateInfo(queueCreateInfoCount=1, pQueueCreateInfos=[queue_info],
-                                                           enabledExtensionCount=0, enabledLayerCount=0), None)
-    return instance, phys, device, family
+    instance = vkc.create_instance()
+    phys = vkc.pick_device(instance, None, "is lvp_icd.x86_64.json from mesa-vulkan-drivers installed?")
+    family = vkc.compute_family(phys)
+    return instance, phys, vkc.create_device(phys, family), family
 
 
 def _memory_type(phys, bits: int) -> int:
@@ -161,22 +139,6 @@ def _sampler(device, spec: dict):
         unnormalizedCoordinates=vk.VK_FALSE if spec["normalized"] else vk.VK_TRUE), None)
 
 
-def _set_layouts(device, layout: list[dict]):
-    by_set: dict[int, list] = {}
-    for b in layout:
-        if b["type"] not in DESCRIPTOR_TYPES:
-            raise WorkerError(f"descriptor type {b['type']!r} is not supported by the lavapipe reference")
-        by_set.setdefault(int(b["set"]), []).append(vk.VkDescriptorSetLayoutBinding(
-            binding=int(b["binding"]), descriptorType=DESCRIPTOR_TYPES[b["type"]],
-            descriptorCount=int(b.get("count", 1)), stageFlags=vk.VK_SHADER_STAGE_COMPUTE_BIT))
-    layouts = []
-    for index in range(max(by_set) + 1 if by_set else 0):
-        entries = by_set.get(index, [])
-        layouts.append(vk.vkCreateDescriptorSetLayout(device, vk.VkDescriptorSetLayoutCreateInfo(
-            bindingCount=len(entries), pBindings=entries or None), None))
-    return layouts
-
-
 def _descriptor_sets(device, layouts, writes_by_resource: list[tuple[dict, dict]]):
     """writes_by_resource: (spec, {"buffer": VkDescriptorBufferInfo} or {"image": VkDescriptorImageInfo})."""
     if not layouts:
@@ -209,16 +171,8 @@ def _descriptor_sets(device, layouts, writes_by_resource: list[tuple[dict, dict]
 def _pipeline(device, request: dict, layouts):
     with open(request["spirv_path"], "rb") as f:
         code = f.read()
-    module = vk.vkCreateShaderModule(device, vk.VkShaderModuleCreateInfo(codeSize=len(code), pCode=code), None)
-    push_bytes = int(request.get("push_constant_bytes", 0))
-    ranges = [vk.VkPushConstantRange(stageFlags=vk.VK_SHADER_STAGE_COMPUTE_BIT, offset=0, size=push_bytes)]
-    layout = vk.vkCreatePipelineLayout(device, vk.VkPipelineLayoutCreateInfo(
-        setLayoutCount=len(layouts), pSetLayouts=layouts or None,
-        pushConstantRangeCount=1 if push_bytes else 0, pPushConstantRanges=ranges if push_bytes else None), None)
-    stage = vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_COMPUTE_BIT, module=module,
-                                               pName=request.get("entry", "main"))
-    info = vk.VkComputePipelineCreateInfo(stage=stage, layout=layout, basePipelineIndex=-1)
-    return vk.vkCreateComputePipelines(device, None, 1, [info], None)[0], layout
+    layout = vkc.pipeline_layout(device, layouts, int(request.get("push_constant_bytes", 0)))
+    return vkc.compute_pipeline(device, code, request.get("entry", "main"), layout), layout
 
 
 def _dispatch(device, family: int, pipeline, layout, sets, request: dict, images: list) -> None:
@@ -265,7 +219,7 @@ def run(request: dict) -> dict:
             writes.append((spec, {"view": image.view}))
         else:
             writes.append((spec, {"sampler": _sampler(device, spec)}))
-    layouts = _set_layouts(device, request.get("layout", []))
+    layouts = vkc.set_layouts(device, request.get("layout", []), "lavapipe")
     sets = _descriptor_sets(device, layouts, writes)
     pipeline, layout = _pipeline(device, request, layouts)
     _dispatch(device, family, pipeline, layout, sets, request, images)
@@ -274,21 +228,8 @@ def run(request: dict) -> dict:
         np.save(spec["path"], final, allow_pickle=False)
     for image in images:
         np.save(image.spec["path"], image.result(), allow_pickle=False)
-    return {"device_name": _text(props.deviceName), "driver_version": int(props.driverVersion)}
-
-
-def main() -> int:
-    try:
-        reply = run(json.load(sys.stdin))
-    except Exception as exc:  # noqa: BLE001 - everything becomes one JSON error line for the parent
-        if os.environ.get("GCNSIM_DEBUG"):
-            import traceback
-            traceback.print_exc()
-        print(json.dumps({"error": f"{type(exc).__name__}: {exc}"}))
-        return 4
-    print(json.dumps(reply))
-    return 0
+    return {"device_name": vkc.text(props.deviceName), "driver_version": int(props.driverVersion)}
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(vkc.serve(run))

@@ -100,7 +100,7 @@ def _code_stamps() -> tuple[str, ...]:
     """This front end's own code: a change to it may change what a compile returns."""
     here = Path(__file__).parent
     files = ("vulkan.py", "hlsl.py", "bindings.py", "reflection.py", "sgpr_breakdown.py", "radv.py", "radv_worker.py",
-             "radv_abi.py")
+             "vk_common.py", "radv_abi.py")
     return tuple(cache.file_digest(here / name) for name in files) + (radv.decoder_stamp(),)
 
 
