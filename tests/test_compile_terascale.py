@@ -44,23 +44,54 @@ def test_listing_counts_bundles_by_their_star_and_skips_literals():
                      "slots_per_bundle": 2.0}
 
 
-def test_a_failing_kernel_does_not_take_the_others_with_it():
+MIXED = """
+__kernel void fine(__global float *o) { o[get_global_id(0)] = 1.0f; }
+__kernel void unresolved(read_only image2d_t img, __global uint4 *o) { o[0] = read_imageui(img, (int2)(0, 0)); }
+__kernel void other(__global float4 *o) { o[0] = 2.0f; }
+"""
+
+
+@pytest.fixture(scope="module")
+def mixed(tmp_path_factory):
+    path = tmp_path_factory.mktemp("r600") / "mixed.cl"
+    path.write_text(MIXED)
+    return path
+
+
+def test_a_failing_kernel_does_not_take_the_others_with_it(mixed):
     with pytest.raises(PartialCompile) as caught:
-        compile_source(RAIN, "hd5870")
+        compile_source(mixed, "hd5870")
     partial = caught.value
-    assert [k.name for k in partial.kernels] == ["rain_expand"]
-    assert {f.name for f in partial.failures} == {"rain_spawn", "rain_update"}
-    assert all("read_imagef" in f.reason and "0x" not in f.reason for f in partial.failures)
+    assert sorted(k.name for k in partial.kernels) == ["fine", "other"]
+    assert [f.name for f in partial.failures] == ["unresolved"]
+    assert all("read_imageui" in f.reason and "0x" not in f.reason for f in partial.failures)
     assert partial.exit_code == 2
-    (ok,) = compile_source(RAIN, "hd5870", kernel="rain_expand")
+    (ok,) = compile_source(mixed, "hd5870", kernel="fine")
     assert ok.statistics["bundles"] > 0 and ok.code_bytes > 0
-    with pytest.raises(BadInput, match="kernel rain_spawn calls _Z11read_imagef"):
-        compile_source(RAIN, "hd5870", kernel="rain_spawn")
+    with pytest.raises(BadInput, match="kernel unresolved calls _Z12read_imageui"):
+        compile_source(mixed, "hd5870", kernel="unresolved")
 
 
 def test_llvm_crash_is_a_reason_naming_the_kernel():
-    with pytest.raises(BadInput, match="crashed on kernel ssr_mask .*Cannot select"):
-        compile_source(SHADERS_DIR / "ssr" / "ssr.cl", "hd5870", kernel="ssr_mask")
+    with pytest.raises(BadInput, match="crashed on kernel live_200 .*register allocation failed"):
+        compile_source(STARTER / "vgpr_pressure.cl", "hd5870", kernel="live_200")
+
+
+def test_every_effect_kernel_compiles_for_cypress_with_images_as_tex_and_rat():
+    kernels = {k.name: k for k in compile_source(RAIN, "hd5870")}
+    assert sorted(kernels) == ["rain_expand", "rain_spawn", "rain_update"]
+    update = kernels["rain_update"]
+    assert "TEX_SAMPLE" in update.isa_text and "RID:2" in update.isa_text and "RID:3" in update.isa_text
+    assert [(b["kind"], b["id"], b.get("arg")) for b in update.resources if b["kind"] == "tex"] == \
+        [("tex", 2, 6), ("tex", 3, 7)]
+
+
+def test_llvm_failures_with_a_remedy_compile_and_say_so():
+    # ssr_mask: images reach a helper LLVM did not inline, and a float2 is widened into a float4
+    (mask,) = compile_source(SHADERS_DIR / "ssr" / "ssr.cl", "hd5870", kernel="ssr_mask",
+                             include_dirs=(SHADERS_DIR,))
+    assert any("internalize,inline,globaldce" in w for w in mask.warnings)
+    assert any("opt-16" in c for c in mask.command)
 
 
 def test_vliw_fields_have_no_gcn_only_fields():
@@ -77,6 +108,6 @@ def test_compile_json_on_hd5870_is_honest():
     assert proc.returncode == 0, proc.stderr
     (row,) = json.loads(proc.stdout)["kernels"]
     assert "sgprs" not in row and "vgprs" not in row and row["gprs_128bit"] > 0 and row["bundles"] > 0
-    text = subprocess.run([GCNSIM, "compile", str(RAIN), "--target", "hd5870"],
+    text = subprocess.run([GCNSIM, "compile", str(STARTER / "vgpr_pressure.cl"), "--target", "hd5870"],
                           capture_output=True, text=True)
-    assert text.returncode == 2 and "2 of 3 kernels do not compile" in text.stderr and "Traceback" not in text.stderr
+    assert text.returncode == 2 and "1 of 10 kernels do not compile" in text.stderr and "Traceback" not in text.stderr

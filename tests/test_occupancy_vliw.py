@@ -74,12 +74,12 @@ def test_cli_json_and_csv_have_no_gcn_only_fields():
     (row,) = json.loads(proc.stdout)
     assert not {"vgprs", "sgprs", "by_vgprs", "by_sgprs", "vgpr_spills"} & set(row)
     assert row["gprs_128bit"] >= 1 and row["limiter"] == "workgroup" and row["waves_per_simd"] == 8
-    rain = str(SHADERS_DIR / "rain" / "rain.cl")
-    out = _cli("occupancy", copy, rain, "--target", "hd5870", "--csv")
+    pressure = str(SHADERS_DIR / "starter" / "vgpr_pressure.cl")
+    out = _cli("occupancy", copy, pressure, "--target", "hd5870", "--csv")
     assert out.returncode == 1     # a batch with failed kernels
     rows = {r["KERNEL"]: r for r in csv.DictReader(io.StringIO(out.stdout))}
     assert rows["copy"]["USED_SGPRs"] == "" and rows["copy"]["GPRS_128BIT"] == str(row["gprs_128bit"])
-    assert "read_imagef" in rows["rain_spawn"]["ERROR"] and rows["rain_expand"]["WAVES_PER_SIMD"]
+    assert "register allocation failed" in rows["live_200"]["ERROR"] and rows["live_120"]["WAVES_PER_SIMD"]
 
 
 def test_cli_refuses_gcn_options_and_xenos():

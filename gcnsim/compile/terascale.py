@@ -23,7 +23,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from gcnsim.compile import cache
+from gcnsim.compile import cache, r600_images
 from gcnsim.compile.kernel import CompiledKernel
 from gcnsim.compile.opencl import (FRONTEND_VERSION, MESA_KERNARG_OFFSET_BYTES, clang_version, find_clang,
                                    link_flags, parse_amdgpu_config_asm, parse_hsa_metadata, run_clang,
@@ -35,12 +35,13 @@ LIBCLC_DIR = Path("/usr/lib/clc")
 LLVM_NM = "llvm-nm-16"
 LLVM_EXTRACT = "llvm-extract-16"
 LLC = "llc-16"
-PER_KERNEL_VERSION = "r600-per-kernel-1"   # in the cache key: the per-kernel pipeline's output format
+OPT = "opt-16"
+PER_KERNEL_VERSION = "r600-per-kernel-2"   # in the cache key: the per-kernel pipeline's output format
 FAILED_SOURCE = "gcnsim: this r600 kernel did not compile"   # marks a failure stored in the compile cache
 # CompiledKernel fields that are GCN figures: absent from every VLIW view (TeraScale has no SGPRs, no VGPRs as GCN
 # counts them, and llc reports no spills or occupancy for r600)
 GCN_ONLY_FIELDS = ("vgprs", "sgprs", "vgpr_spills", "sgpr_spills", "scratch_bytes", "compiler_waves_per_simd",
-                   "resources", "radv_abi")
+                   "radv_abi")
 VLIW_STATISTICS = ("gprs_128bit", "stack_size", "alu_clauses", "fetch_clauses", "bundles", "alu_slots_filled",
                    "slots_per_bundle")
 SQ_PGM_RESOURCES_LS = 0x288D4
@@ -107,11 +108,12 @@ def compile_terascale_kernels(source: Path, target: Any, *, defines=(), include_
                        f"code, or model {target.name} from its published figures")
     flags = ["-x", "cl", "-cl-std=CL1.2", "-target", "r600--", f"-mcpu={target.mcpu}", "-O3",
              "-Xclang", "-finclude-default-header"] + (["-g"] if debug_info else []) + \
-        (["-cl-fast-relaxed-math"] if fast_math else []) + link_flags([library])
+        (["-cl-fast-relaxed-math"] if fast_math else []) + link_flags([library, r600_images.library_bitcode()])
     extra = source_flags(defines, include_dirs)
     key = cache.make_key(source_path=source, include_dirs=include_dirs, defines=defines, flags=flags + extra,
                          mcpu=target.mcpu, compiler="clang-r600", compiler_version=clang_version(),
-                         extra=[FRONTEND_VERSION, PER_KERNEL_VERSION, cache.library_stamp(library), target.name])
+                         extra=[FRONTEND_VERSION, PER_KERNEL_VERSION, cache.library_stamp(library), target.name,
+                                r600_images.render_library(), _pipeline_stamp()])
     failed_key = cache.make_key(source_path=source, mcpu=target.mcpu, compiler="clang-r600",
                                 compiler_version=clang_version(), extra=[key, "failures"])
     found, failed = cache.get(key), cache.get(failed_key)
@@ -123,6 +125,13 @@ def compile_terascale_kernels(source: Path, target: Any, *, defines=(), include_
     cache.put(key, kernels)
     cache.put(failed_key, [_failure_record(f, source, target) for f in failures])
     return kernels, failures
+
+
+def _pipeline_stamp() -> str:
+    """The per-kernel pipeline's own code (this file and the image step) in the cache key: a change recompiles."""
+    import hashlib
+    text = Path(__file__).read_text() + Path(r600_images.__file__).read_text()
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _failure_record(failure: FailedKernel, source: Path, target: Any) -> CompiledKernel:
@@ -144,7 +153,7 @@ def _build(clang: str, source: Path, target: Any, flags: list[str], extra: list[
         kernels, failures = [], []
         for name in meta:
             try:
-                asm_text, code_bytes, commands = _one_kernel(module, name, Path(tmp), target)
+                asm_text, code_bytes, commands, extras = _one_kernel(module, name, Path(tmp), target)
             except _KernelError as err:
                 failures.append(FailedKernel(name, err.reason))
                 continue
@@ -153,7 +162,7 @@ def _build(clang: str, source: Path, target: Any, flags: list[str], extra: list[
                 failures.append(FailedKernel(name, "llc-16 printed no code for it"))
                 continue
             all_commands = tuple(shlex.join(c) for c in (ir_cmd, *commands, meta_cmd))
-            kernels.append(_record(asm, meta[name], code_bytes, source, target, all_commands))
+            kernels.append(_record(asm, meta[name], code_bytes, source, target, all_commands, **extras))
     return kernels, failures
 
 
@@ -164,14 +173,56 @@ class _KernelError(Exception):
 
 
 def _one_kernel(module: Path, name: str, tmp: Path, target: Any):
-    """llvm-extract then llc (listing and object) for one kernel: its .s text, code bytes and the commands."""
-    extracted, asm_path, obj_path = tmp / f"{name}.bc", tmp / f"{name}.s", tmp / f"{name}.o"
-    extract = [_tool(LLVM_EXTRACT), f"--func={name}", "--recursive", str(module), "-o", str(extracted)]
+    """llvm-extract (as text), the image metadata step (r600_images), then llc (listing and object) for one kernel:
+    its .s text, code bytes, the commands and the kernel's image/sampler bindings."""
+    extracted, asm_path, obj_path = tmp / f"{name}.ll", tmp / f"{name}.s", tmp / f"{name}.o"
+    extract = [_tool(LLVM_EXTRACT), f"--func={name}", "--recursive", "-S", str(module), "-o", str(extracted)]
     llc = [_tool(LLC), "-march=r600", f"-mcpu={target.mcpu}", "-O3", str(extracted)]
     asm_cmd, obj_cmd = [*llc, "-o", str(asm_path)], [*llc, "-filetype=obj", "-o", str(obj_path)]
-    for step, cmd in (("llvm-extract-16", extract), ("llc-16", asm_cmd), ("llc-16", obj_cmd)):
-        _run_tool(step, cmd, name, target)
-    return asm_path.read_text(), _symbol_sizes(obj_path).get(name, 0), (extract, asm_cmd, obj_cmd)
+    _run_tool("llvm-extract-16", extract, name, target)
+    text, bindings = r600_images.with_image_metadata(extracted.read_text(), name)
+    samplers = sum(1 for b in bindings if b["kind"] == "sampler")
+    if samplers > r600_images.MAX_SAMPLERS:
+        raise _KernelError(f"kernel {name} uses {samplers} samplers; an Evergreen shader stage has "
+                           f"{r600_images.MAX_SAMPLERS} sampler slots")
+    extracted.write_text(text)
+    commands = [extract, asm_cmd, obj_cmd]
+    applied = _llc_with_remedies(asm_cmd, extracted, name, target, commands)
+    _run_tool("llc-16", obj_cmd, name, target)
+    return (asm_path.read_text(), _symbol_sizes(obj_path).get(name, 0), tuple(commands),
+            {"bindings": bindings, "warnings": tuple(applied)})
+
+
+# LLVM 16 r600 failures an IR rewrite of the extracted kernel avoids (docs/older-targets.md), tried in turn:
+# an image or sampler that reaches a helper function LLVM did not inline (the image pass resolves only the kernel's
+# own arguments): inline everything into the kernel; a float2 widened into a float4 (no insert_subvector pattern
+# in the r600 selector): the scalarizer rewrites those shuffles into element inserts.
+_REMEDIES = (
+    ("unsupported call to function llvm.OpenCL", ("internalize,inline,globaldce",
+                                                  ("-internalize-public-api-list={kernel}", "-inline-threshold=100000"))),
+    ("insert_subvector", ("scalarizer", ())),
+)
+
+
+def _llc_with_remedies(asm_cmd: list[str], extracted: Path, name: str, target: Any, commands: list) -> list[str]:
+    """llc on the kernel's IR; on a failure _REMEDIES knows, rewrite the IR with opt-16 and try again (each remedy
+    once). The opt commands join `commands`; the returned warnings say which remedy was needed."""
+    remedies, applied = dict(_REMEDIES), []
+    while True:
+        try:
+            _run_tool("llc-16", asm_cmd, name, target)
+            return applied
+        except _KernelError as err:
+            symptom = next((s for s in remedies if s in err.reason), None)
+            if symptom is None:
+                raise
+            passes, options = remedies.pop(symptom)
+            rewrite = [_tool(OPT), f"-passes={passes}", *[o.format(kernel=name) for o in options], "-S",
+                       str(extracted), "-o", str(extracted)]
+            _run_tool("opt-16", rewrite, name, target)
+            commands.insert(len(commands) - 2, rewrite)
+            applied.append(f"LLVM 16's r600 back end failed on this kernel ({symptom}); compiled after "
+                           f"`opt-16 -passes={passes}` on its IR (docs/older-targets.md)")
 
 
 def _run_tool(step: str, cmd: list[str], name: str, target: Any) -> None:
@@ -216,7 +267,8 @@ def vliw_fields(kernel: CompiledKernel) -> dict:
     return out
 
 
-def _record(asm, meta: dict, code_bytes: int, source: Path, target: Any, commands) -> CompiledKernel:
+def _record(asm, meta: dict, code_bytes: int, source: Path, target: Any, commands, bindings=(),
+            warnings=()) -> CompiledKernel:
     resources = asm.config_registers.get(SQ_PGM_RESOURCES_LS, 0)
     gprs, stack = resources & 0xFF, (resources >> 8) & 0xFF
     lds_bytes = asm.config_registers.get(SQ_LDS_ALLOC, 0) * 4
@@ -228,7 +280,7 @@ def _record(asm, meta: dict, code_bytes: int, source: Path, target: Any, command
         mcpu=target.mcpu, isa_text=asm.isa_text, vgprs=0, sgprs=0, lds_bytes=lds_bytes, scratch_bytes=0,
         code_bytes=code_bytes, compiler_waves_per_simd=None, reqd_work_group_size=meta.get("reqd_work_group_size"),
         config_registers=asm.config_registers, statistics=stats, command=commands, isa_source=ISA_SOURCE,
-        kernel_args=args)
+        kernel_args=args, resources=tuple(bindings), warnings=tuple(warnings))
 
 
 def _symbol_sizes(obj_path: Path) -> dict[str, int]:
