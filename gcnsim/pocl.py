@@ -15,7 +15,7 @@ from typing import Iterable, Mapping
 import numpy as np
 
 from .errors import BadInput, ToolchainError
-from .isa.image_formats import IMAGE_FORMATS
+from .isa.image_formats import IMAGE_FORMATS, from_pocl, to_pocl
 from .launch import BufferArg, ImageArg, Launch, LocalArg, SamplerArg, ScalarArg
 
 
@@ -182,12 +182,14 @@ def _image(cl, ctx, arg: ImageArg, kernel_name: str):
     if arg.format not in IMAGE_FORMATS:
         raise BadInput(f"kernel {kernel_name}: image '{arg.name}' has format '{arg.format}'; PoCL supports "
                        f"{', '.join(IMAGE_FORMATS)}")
-    spec = IMAGE_FORMATS[arg.format]
-    order, ctype, channels, dtype = spec.cl_channel_order, spec.cl_channel_type, spec.channels, spec.dtype
-    data = np.ascontiguousarray(arg.data, dtype=dtype)
-    if data.ndim != 4 or data.shape[3] != channels or (arg.dims == 2 and data.shape[0] != 1):
+    real = IMAGE_FORMATS[arg.format]
+    data = np.asarray(arg.data)
+    if data.ndim != 4 or data.shape[3] != real.channels or (arg.dims == 2 and data.shape[0] != 1):
         raise BadInput(f"kernel {kernel_name}: image '{arg.name}' ({arg.format}, {arg.dims}-D) needs data of shape "
-                       f"(depth, height, width, {channels}), got {data.shape}")
+                       f"(depth, height, width, {real.channels}), got {data.shape}")
+    spec, data = to_pocl(real, data)      # a format PoCL cannot create binds its nearest exact one (image_formats)
+    data = np.ascontiguousarray(data, dtype=spec.dtype)
+    order, ctype = spec.cl_channel_order, spec.cl_channel_type
     fmt = cl.ImageFormat(getattr(cl.channel_order, order), getattr(cl.channel_type, ctype))
     depth, height, width = data.shape[:3]
     shape = (width, height) if arg.dims == 2 else (width, height, depth)
@@ -196,8 +198,8 @@ def _image(cl, ctx, arg: ImageArg, kernel_name: str):
     kind = cl.mem_object_type.IMAGE2D if arg.dims == 2 else cl.mem_object_type.IMAGE3D
     supported = {(f.channel_order, f.channel_data_type) for f in cl.get_supported_image_formats(ctx, access, kind)}
     if (fmt.channel_order, fmt.channel_data_type) not in supported:
-        usable = [name for name, f in IMAGE_FORMATS.items()
-                  if (getattr(cl.channel_order, f.cl_channel_order), getattr(cl.channel_type, f.cl_channel_type))
+        usable = [name for name, f in IMAGE_FORMATS.items() if f.pocl_format is None
+                  and (getattr(cl.channel_order, f.cl_channel_order), getattr(cl.channel_type, f.cl_channel_type))
                   in supported]
         raise BadInput(f"kernel {kernel_name}: image '{arg.name}' is {arg.format} (CL_{order}, CL_{ctype}), which "
                        f"this PoCL device cannot create ({arg.dims}-D, {arg.access}); it supports "
@@ -211,10 +213,11 @@ def _read_back(cl, queue, arg, mem) -> np.ndarray:
         out = np.empty(arg.data.size, dtype=arg.data.dtype)
         cl.enqueue_copy(queue, out, mem)
         return out
-    channels, dtype = IMAGE_FORMATS[arg.format].channels, IMAGE_FORMATS[arg.format].dtype
-    out = np.empty(arg.data.shape[:3] + (channels,), dtype=dtype)
+    real = IMAGE_FORMATS[arg.format]
+    bound = IMAGE_FORMATS[real.pocl_format] if real.pocl_format else real
+    out = np.empty(arg.data.shape[:3] + (bound.channels,), dtype=bound.dtype)
     depth, height, width = out.shape[:3]
     region = (width, height, depth) if arg.dims == 3 else (width, height)
     origin = (0, 0, 0) if arg.dims == 3 else (0, 0)
     cl.enqueue_copy(queue, out, mem, origin=origin, region=region)
-    return out
+    return from_pocl(real, out)           # rounded as the real format's store rounds

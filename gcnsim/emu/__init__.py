@@ -18,6 +18,7 @@ from gcnsim.compile.kernel import CompiledKernel
 from gcnsim.errors import BadInput
 from gcnsim.isa import program_from_kernel
 from gcnsim.isa.descriptors import SamplerState, image_descriptor, sampler_descriptor
+from gcnsim.isa.image_formats import IMAGE_FORMATS, texels_from_memory, texels_to_memory
 from gcnsim.isa.instruction import Program
 from gcnsim.launch import BufferArg, ImageArg, Launch, SamplerArg
 
@@ -130,7 +131,7 @@ def emulate(kernel: CompiledKernel, launch: Launch, program: Program | None = No
 
 def _image_info(launch: Launch) -> dict[str, tuple[int, int]]:
     """Texel bits and dimensions of every image argument (the texture path's filter rate depends on them)."""
-    return {a.name: (int(a.data.dtype.itemsize * a.data.shape[-1] * 8), int(a.dims))
+    return {a.name: (int(IMAGE_FORMATS[a.format].texel_bytes * 8), int(a.dims))
             for a in launch.args if isinstance(a, ImageArg)}
 
 
@@ -138,9 +139,12 @@ def _outputs(run: _Run, launch: Launch) -> dict:
     """Final contents of every buffer and every written image."""
     outputs = {}
     for arg in launch.args:
-        if isinstance(arg, BufferArg) or (isinstance(arg, ImageArg) and arg.access != "read_only"):
+        if isinstance(arg, BufferArg):
             raw = run.memory.read_back(run.buffer_allocs[arg.name])
             outputs[arg.name] = raw.view(arg.data.dtype).reshape(arg.data.shape).copy()
+        elif isinstance(arg, ImageArg) and arg.access != "read_only":
+            raw = run.memory.read_back(run.buffer_allocs[arg.name])
+            outputs[arg.name] = texels_from_memory(IMAGE_FORMATS[arg.format], raw, arg.data.shape)
     return outputs
 
 
@@ -167,7 +171,7 @@ def _lay_out_memory(run: _Run, kernel: CompiledKernel, launch: Launch) -> dict[s
             addresses[arg.name] = alloc.base
         elif isinstance(arg, ImageArg):
             depth, height, width, _ = arg.data.shape
-            alloc = mem.allocate(arg.name, np.ascontiguousarray(arg.data), "image")
+            alloc = mem.allocate(arg.name, texels_to_memory(IMAGE_FORMATS[arg.format], arg.data), "image")
             run.buffer_allocs[arg.name] = alloc
             words = image_descriptor(address=alloc.base, width=width, height=height, depth=depth, format=arg.format,
                                      dims=arg.dims)

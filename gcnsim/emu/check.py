@@ -8,6 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gcnsim.isa.image_formats import IMAGE_FORMATS
+
 FLOAT_ULPS = 64               # element passes if within this many ulps of PoCL's value ...
 FLOAT_ABS_FRACTION = 1e-5     # ... or within this fraction of the buffer's largest PoCL magnitude
 
@@ -105,4 +107,4 @@ def compare_outputs(emulated: dict, reference: dict, reference_name: str = "PoCL
 def unorm_image_names(launch) -> tuple[str, ...]:
     """The written unorm8 images of a launch (compared within UNORM_LSB)."""
     return tuple(a.name for a in launch.args if getattr(a, "kind", "") == "image" and a.access != "read_only"
-                 and a.format == "rgba8")
+                 and IMAGE_FORMATS[a.format].unorm)

@@ -1,6 +1,6 @@
 """MIMG semantics: image_load, image_store and image_sample* over the T# (8-dword image resource) and S# (4-dword
 sampler) layouts of gcnsim/isa/descriptors.py (the image library's too, docs/images.md): linear untiled images,
-formats r32f / rg32f / rgba32f / r16f / rgba16f / rgba8 unorm, 2-D and 3-D, point and (bi/tri)linear filtering, wrap / mirror /
+every format of gcnsim/isa/image_formats.py (32/16-bit float, 8/16-bit unorm, packed R11G11B10F), 2-D and 3-D, point and (bi/tri)linear filtering, wrap / mirror /
 clamp-to-edge / clamp-to-border, mip level 0 (the library's images have BASE_LEVEL = LAST_LEVEL = 0). Filter
 weights are full float (the hardware uses 8-bit fractions: docs/emulator.md gives the tolerance)."""
 from __future__ import annotations
@@ -9,6 +9,7 @@ import numpy as np
 
 from gcnsim.isa.descriptors import (SQ_TEX_CLAMP_BORDER, SQ_TEX_MIRROR, SQ_TEX_MIRROR_ONCE, SQ_TEX_WRAP,
                                     ImageResource, SamplerFields)
+from gcnsim.isa.image_formats import IMAGE_FORMATS, quantise, texels_to_memory, unpack_words
 
 from .compiled import Compiled
 from .state import WaveState
@@ -32,12 +33,7 @@ def _address(index: np.ndarray, size: int, mode: int):
 def _fetch(env, res: ImageResource, x, y, z, valid) -> np.ndarray:
     """(n, 4) float texels after the format conversion and DST_SEL; invalid (border) texels are 0."""
     offset = ((z.astype(I64) * res.height + y) * res.pitch + x) * res.texel_bytes + (res.base - env.mem_base)
-    size = res.channel_bytes        # T# bases are 256-byte aligned and memory is whole dwords: gather channels
-    raw = env.mem.data.view(f"<u{size}")[(offset // size)[:, None] + np.arange(res.channels, dtype=I64)[None, :]]
-    if not res.unorm:                                       # 16- or 32-bit float channels
-        channels = raw.view(f"<f{size}").astype(F32)
-    else:
-        channels = raw.astype(F32) / F32(255.0 if size == 1 else 65535.0)
+    channels = _decode(env, res, offset)
     channels = np.where(valid[:, None], channels, F32(0))
     out = np.zeros((channels.shape[0], 4), dtype=F32)
     for i, sel in enumerate(res.dst_sel):
@@ -46,6 +42,17 @@ def _fetch(env, res: ImageResource, x, y, z, valid) -> np.ndarray:
         elif 4 <= sel < 4 + res.channels:
             out[:, i] = channels[:, sel - 4]
     return out
+
+
+def _decode(env, res: ImageResource, offset: np.ndarray) -> np.ndarray:
+    """(n, channels) float32 values of the texels at byte `offset`s (the format conversion of a read)."""
+    if res.packed:                  # one dword per texel (R11G11B10F)
+        return unpack_words(IMAGE_FORMATS[res.format], env.mem.data.view("<u4")[offset // 4])
+    size = res.channel_bytes        # T# bases are 256-byte aligned and memory is whole dwords: gather channels
+    raw = env.mem.data.view(f"<u{size}")[(offset // size)[:, None] + np.arange(res.channels, dtype=I64)[None, :]]
+    if not res.unorm:                                       # 16- or 32-bit float channels
+        return raw.view(f"<f{size}").astype(F32)
+    return raw.astype(F32) / F32(255.0 if size == 1 else 65535.0)
 
 
 def sample(env, res: ImageResource, smp: SamplerFields, coords: list[np.ndarray]) -> np.ndarray:
@@ -171,7 +178,10 @@ def _store_texels(env, res: ImageResource, x, y, z, comps) -> None:
     for i, sel in enumerate(res.dst_sel):
         if 4 <= sel < 4 + res.channels:
             channels[:, sel - 4] = comps[:, i]
-    if not res.unorm:                                   # f32, or f16 rounded to nearest even
+    if res.packed:                                      # small floats rounded to nearest even, one dword
+        fmt = IMAGE_FORMATS[res.format]
+        raw = texels_to_memory(fmt, quantise(fmt, channels)).reshape(x.size, -1)
+    elif not res.unorm:                                 # f32, or f16 rounded to nearest even
         raw = channels.astype(f"<f{res.channel_bytes}").view(np.uint8).reshape(x.size, -1)
     else:
         top = 255 if res.channel_bytes == 1 else 65535

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from gcnsim.isa.descriptors import SamplerState, buffer_descriptor, image_descriptor, sampler_descriptor
+from gcnsim.isa.image_formats import IMAGE_FORMATS, texels_to_memory
 from gcnsim.launch import BufferArg, ImageArg
 from gcnsim.shader_launch import bind_buffers, push_constant_block
 
@@ -72,7 +73,8 @@ def _descriptor(run, mem, arg) -> np.ndarray:
         return np.array(buffer_descriptor(alloc.base, alloc.size_bytes), "<u4")
     if isinstance(arg, ImageArg):
         depth, height, width, _ = arg.data.shape
-        alloc = run.buffer_allocs[arg.name] = mem.allocate(arg.name, np.ascontiguousarray(arg.data), "image")
+        alloc = run.buffer_allocs[arg.name] = mem.allocate(
+            arg.name, texels_to_memory(IMAGE_FORMATS[arg.format], arg.data), "image")
         return np.array(image_descriptor(address=alloc.base, width=width, height=height, depth=depth,
                                          format=arg.format, dims=arg.dims), "<u4")
     return np.array(sampler_descriptor(SamplerState(normalized_coords=arg.normalized_coords,

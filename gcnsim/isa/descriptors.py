@@ -109,6 +109,7 @@ class ImageResource:
     unorm: bool
     dst_sel: tuple
     dims: int
+    format: str = ""              # the row of gcnsim/isa/image_formats.py the DATA/NUM_FORMAT fields name
 
     @classmethod
     def decode(cls, words) -> "ImageResource":
@@ -124,10 +125,17 @@ class ImageResource:
         return cls(base=(w[0] | ((w[1] & 0xFF) << 32)) << 8, width=size["width"], height=size["height"],
                    depth=size["depth"], pitch=((w[4] >> 13) & 0x3FFF) + 1, channels=fmt.channels,
                    channel_bytes=fmt.channel_bytes, unorm=fmt.unorm,
-                   dst_sel=tuple((w[3] >> (3 * i)) & 7 for i in range(4)), dims=3 if kind == SQ_RSRC_IMG_3D else 2)
+                   dst_sel=tuple((w[3] >> (3 * i)) & 7 for i in range(4)), dims=3 if kind == SQ_RSRC_IMG_3D else 2,
+                   format=fmt.name)
+
+    @property
+    def packed(self) -> bool:
+        return self.format in IMAGE_FORMATS and IMAGE_FORMATS[self.format].packed
 
     @property
     def texel_bytes(self) -> int:
+        if self.format in IMAGE_FORMATS:
+            return IMAGE_FORMATS[self.format].texel_bytes
         return self.channels * self.channel_bytes
 
     @property
