@@ -1,19 +1,21 @@
 """Run a Launch of a GLSL/HLSL compute shader functionally on Mesa's lavapipe (the CPU Vulkan driver from
 mesa-vulkan-drivers): the role PoCL plays for OpenCL C. The same SPIR-V RADV compiles runs with the launch's
-buffers bound at their (set, binding) and its scalar arguments as push constants (gcnsim.shader_launch).
+buffers, images and samplers bound at their (set, binding) and its scalar arguments as push constants
+(gcnsim.shader_launch): the module RADV compiled, kept in the CompiledKernel, so custom HLSL register shifts,
+defines and includes are the kernel's own.
 
 The Vulkan work happens in a child process (lavapipe_worker.py, run with this Python and
 VK_ICD_FILENAMES=<lvp ICD>) so a driver crash is a ToolchainError naming lavapipe, never a dead caller.
 `run_launch` returns the final contents of every buffer; the inputs are not modified."""
 from __future__ import annotations
 
+import base64
 import json
 import os
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
-from typing import Iterable, Mapping
 
 import numpy as np
 
@@ -26,10 +28,9 @@ WORKER = Path(__file__).with_name("lavapipe_worker.py")
 WORKER_TIMEOUT_S = 600
 
 
-def run_launch(kernel, launch: Launch, *, defines: Mapping[str, object] | None = None,
-               include_dirs: Iterable[str] = ()) -> dict[str, np.ndarray]:
-    """`kernel`: the CompiledKernel of the shader (its reflection decides the bindings and push constants)."""
-    from gcnsim.compile.vulkan import shader_spirv
+def run_launch(kernel, launch: Launch) -> dict[str, np.ndarray]:
+    """`kernel`: the CompiledKernel of the shader: its reflection decides the bindings and push constants, and its
+    SPIR-V (the module RADV compiled, kept in radv_abi) is what runs."""
     if not Path(LVP_ICD_JSON).is_file():
         raise ToolchainError("lavapipe", f"{LVP_ICD_JSON} missing; install the Debian package mesa-vulkan-drivers")
     where = f"kernel {kernel.name} (lavapipe)"
@@ -37,9 +38,13 @@ def run_launch(kernel, launch: Launch, *, defines: Mapping[str, object] | None =
     bound = bind_buffers(kernel, launch, where)
     push = push_constant_block(kernel, launch, where)
     entry = "main" if kernel.language == "glsl" else kernel.name
+    spirv = base64.b64decode(str(kernel.radv_abi.get("spirv_base64", "")))
+    if not spirv:
+        raise ToolchainError("lavapipe", f"kernel {kernel.name}: the compiled kernel carries no SPIR-V (a cache "
+                                         f"entry from an older gcnsim?); run with GCNSIM_NO_CACHE=1")
     with tempfile.TemporaryDirectory(prefix="gcnsim-lvp-") as tmp:
         spv = Path(tmp) / "shader.spv"
-        shader_spirv(kernel, spv, defines=defines, include_dirs=include_dirs)
+        spv.write_bytes(spirv)
         resources = [_resource(b, Path(tmp) / f"arg{i}.npy") for i, b in enumerate(bound)]
         groups = list(launch.num_groups) + [1] * (3 - len(launch.num_groups))
         request = {"spirv_path": str(spv), "entry": entry, "layout": list(kernel.radv_abi.get("bindings", [])),

@@ -116,3 +116,23 @@ def test_glsl_launch_errors_name_the_argument(run_cli, tmp_path):
     bad.write_text(text[:text.index("[[args]]\nname = \"iterations\"")])
     code, _, err = run_cli(["simulate", SHADERS_DIR / "starter" / "alu_chain.comp", "--launch", bad])
     assert code == 2 and "1 scalar arguments but the shader's push-constant block has 2 members" in err
+
+
+def test_hlsl_register_shifts_reach_the_emulator_and_lavapipe(run_cli, tmp_path):
+    """--shift-* moves the bindings of both sides: RADV's code (the emulator) and lavapipe's run of the same SPIR-V
+    (before, simulate compiled without the shifts and lavapipe rebuilt the SPIR-V with the default ones)."""
+    text = (LAUNCHES / "hlsl_sample_vs_load_SampleProbes.toml").read_text()
+    moved = text.replace("binding = 128", "binding = 20").replace("binding = 144", "binding = 30").replace(
+        "binding = 208", "binding = 40").replace('path = "hlsl_probe_params.npy"',
+                                                 f'path = "{LAUNCHES / "hlsl_probe_params.npy"}"')
+    launch = tmp_path / "shifted.toml"
+    launch.write_text(moved)
+    source = tmp_path / "probes.inc"                     # any suffix with --lang hlsl
+    source.write_text((SHADERS_DIR / "starter" / "sample_vs_load.hlsl").read_text())
+    code, out, err = run_cli(["simulate", source, "--lang", "hlsl", "--launch", launch, "--check", "--no-timing",
+                              "--shift-s", "20", "--shift-u", "30", "--shift-b", "40", "--json"])
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["reference"] == "lavapipe" and doc["check"] == "pass"
+    code, _, err = run_cli(["simulate", source, "--lang", "hlsl", "--launch", launch, "--no-timing"])
+    assert code == 2 and "no descriptor at set 0 binding 20" in err and "binding 128 sampler" in err

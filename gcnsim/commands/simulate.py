@@ -10,7 +10,7 @@ from gcnsim.errors import BadInput, KernelFailure
 from gcnsim.jsonout import dumps, envelope
 from gcnsim.targets import GCN_GENERATIONS, load_target, parse_set_options, target_config, with_overrides
 
-SHADER_SUFFIXES = (".comp", ".glsl", ".hlsl")      # through RADV; checked against lavapipe
+SHADER_SUFFIXES = (".comp", ".glsl", ".hlsl", ".fx")      # through RADV; checked against lavapipe
 
 
 def add_arguments(parser) -> None:
@@ -66,13 +66,11 @@ def _simulate_source(args, target) -> dict:
 
     if args.launch is None:
         raise BadInput(f"{args.source}: simulating a source file needs --launch FILE.toml (docs/emulator.md)")
-    suffix = Path(args.source).suffix.lower()
-    if suffix not in (".cl",) + SHADER_SUFFIXES:
-        raise BadInput(f"{args.source}: the emulator runs OpenCL C kernels (.cl) and GLSL/HLSL compute shaders "
-                       f"({', '.join(SHADER_SUFFIXES)})")
-    launch = load_launch(args.launch)
     options = options_from_args(args)
-    if options.debug_info and suffix in SHADER_SUFFIXES:
+    language = _language(args.source, options.language)
+    shader = language != "opencl"
+    launch = load_launch(args.launch)
+    if options.debug_info and shader:
         from gcnsim.commands.compile import NO_SHADER_LINES
         print(NO_SHADER_LINES, file=sys.stderr)
     if options.kernel and options.kernel != launch.kernel:
@@ -80,26 +78,36 @@ def _simulate_source(args, target) -> dict:
     defines = {**launch_defines(args.launch), **dict(options.defines)}     # -D overrides the launch file's
     kernel = compile_source(args.source, target, kernel=launch.kernel, defines=defines,
                             include_dirs=options.include_dirs, denormals=options.denormals,
-                            compiler=options.compiler, debug_info=options.debug_info)[0]
+                            compiler=options.compiler, debug_info=options.debug_info, language=options.language,
+                            strict=options.strict, shifts=options.shifts)[0]
     from gcnsim.launch_check import check_launch
     check_launch(kernel, launch, str(args.launch))          # before anything runs: exit 2 naming the argument
     reference = None
-    if args.check and suffix in SHADER_SUFFIXES:
+    if args.check and shader:                # the kernel's own SPIR-V: its defines, includes and shifts
         from gcnsim import lavapipe
-        reference = lambda: lavapipe.run_launch(kernel, launch, defines=defines,  # noqa: E731
-                                                include_dirs=options.include_dirs)
+        reference = lambda: lavapipe.run_launch(kernel, launch)  # noqa: E731
     elif args.check:
         from gcnsim.pocl import run_launch
         reference = lambda: run_launch(args.source, launch, defines=defines,  # noqa: E731
                                        include_dirs=options.include_dirs)
     doc = {"source": str(args.source), "launch": str(args.launch), "target": target.name,
-           "reference": "lavapipe" if suffix in SHADER_SUFFIXES else "PoCL"}
+           "reference": "lavapipe" if shader else "PoCL"}
     entry = _dispatch(kernel, launch, target, args, reference, reference_name=doc["reference"])
     timing_input = entry.pop("_timing_input")
     doc.update(entry)
     if not args.no_timing:
         doc.update(_timing(*timing_input, target, args))
     return doc
+
+
+def _language(source: str, given: str | None) -> str:
+    """opencl | glsl | hlsl by `--lang` or the suffix; anything else is exit 2 saying what runs."""
+    from gcnsim.compile import source_language
+    try:
+        return source_language(source, given)
+    except BadInput:
+        raise BadInput(f"{source}: the emulator runs OpenCL C kernels (.cl) and GLSL/HLSL compute shaders "
+                       f"({', '.join(SHADER_SUFFIXES)}, or any file with --lang glsl|hlsl)") from None
 
 
 def _simulate_effect(args, target) -> dict:

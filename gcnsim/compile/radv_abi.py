@@ -13,6 +13,7 @@ layout is then checked against the argument list the backend itself printed (ACO
 `define amdgpu_cs` signature of RADV's LLVM IR), so a disagreement is an error, never a silent guess."""
 from __future__ import annotations
 
+import base64
 import re
 
 USER_SGPR_LIMIT = 16                     # compute: 16 user SGPRs (SPI_SHADER_USER_DATA_0..15)
@@ -171,12 +172,15 @@ def push_constant_members(reflection: dict) -> list[dict]:
 
 
 def abi_record(representations: dict[str, str], reflection_bindings: list[dict], compiler: str,
-               reflection: dict) -> dict:
-    """What the emulator and the lavapipe reference need to set a RADV dispatch up (CompiledKernel.radv_abi)."""
+               reflection: dict, spirv: bytes = b"") -> dict:
+    """What the emulator and the lavapipe reference need to set a RADV dispatch up (CompiledKernel.radv_abi),
+    with the SPIR-V RADV compiled (base64): lavapipe runs that very module, so its bindings (HLSL register shifts
+    included), defines and entry point are the kernel's."""
     from gcnsim.compile.reflection import push_constant_bytes
     nir = representations.get("NIR Shader(s)", "")
     offsets = descriptor_offsets(reflection_bindings)
-    return {"compiler": compiler, "user_data": user_data_layout(nir, reflection_bindings, compiler),
+    return {"compiler": compiler, "spirv_base64": base64.b64encode(spirv).decode("ascii"),
+            "user_data": user_data_layout(nir, reflection_bindings, compiler),
             "declared_sgpr_args": declared_sgpr_args(representations, compiler),
             "bindings": [{**b, "offset_bytes": offsets[(int(b["set"]), int(b["binding"]))]}
                          for b in reflection_bindings],

@@ -119,7 +119,7 @@ def _compile(job: ShaderJob, target: Any, family: str) -> CompiledKernel:
                    "mimg_coords": reflection.mimg_coords(reflected)}
         exe, isa_text, isa_source, code = _radv(job, request, family, target, tmp, commands, warnings)
         group = reflection.workgroup_size(spv)
-        abi = radv_abi.abi_record(code[0]["representations"], bindings, code[1], reflected)
+        abi = radv_abi.abi_record(code[0]["representations"], bindings, code[1], reflected, spv.read_bytes())
     stats = {k: float(v) for k, v in exe["statistics"].items() if k not in SKIPPED_STATISTICS}
     stats.update(sgpr_breakdown(reflected, isa_text, int(stats.get("SGPRs", 0))))
     wave = int(exe.get("subgroup_size") or 64)
@@ -223,18 +223,6 @@ def glslang_flags(job: ShaderJob) -> list[str]:
     if job.language == "hlsl":
         return flags + ["-D", "-e", job.entry, "-S", "comp", *job.shifts.glslang_flags(_spaces(job))]
     return flags + ([] if job.source.suffix.lower() == ".comp" else ["-S", "comp"])
-
-
-def shader_spirv(kernel: CompiledKernel, spv: Path, *, defines=None, include_dirs: Iterable[str] = ()) -> None:
-    """The SPIR-V of a compiled GLSL/HLSL kernel, written to `spv` (the lavapipe reference runs it). Default
-    register shifts: a kernel compiled with custom --shift-* gets other bindings here."""
-    source = Path(kernel.source_path)
-    effect = hlsl.EffectFile.strip(source.read_text(errors="replace"), str(source)) \
-        if kernel.language == "hlsl" else None
-    job = ShaderJob(source=source, language=kernel.language, entry="main" if kernel.language == "glsl" else
-                    kernel.name, defines=parse_defines(defines), include_dirs=tuple(str(d) for d in include_dirs),
-                    effect=effect)
-    _glslang(job, spv, str(spv.parent))
 
 
 def _glslang(job: ShaderJob, spv: Path, tmp: str) -> tuple[str, ...]:
