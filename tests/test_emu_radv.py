@@ -82,3 +82,10 @@ def test_unorm_images_compare_within_one_lsb():
     assert compare_outputs({"img": np.array([11, 199, 0, 255], np.uint8)}, ref, unorm_images=("img",))[0].ok
     assert not compare_outputs({"img": np.array([12, 200, 0, 255], np.uint8)}, ref, unorm_images=("img",))[0].ok
     assert not compare_outputs({"img": np.array([11, 200, 0, 255], np.uint8)}, ref)[0].ok     # buffers: exact
+
+
+def test_only_filtered_unorm8_texels_get_the_lsb():
+    """image_sample.comp filters float texels into an rgba8 image: exact. sampler_shared.comp filters rgba8 texels
+    (llvmpipe's 8-bit fixed-point weights, the emulator's float ones): its rgba8 result within 1 LSB."""
+    assert unorm_image_names(load_launch(SHADERS_DIR / "launches" / "glsl_image_sample.toml")) == ()
+    assert unorm_image_names(load_launch(SHADERS_DIR / "launches" / "glsl_sampler_shared.toml")) == ("result",)

@@ -82,8 +82,10 @@ def compare_buffer(name: str, emulated: np.ndarray, reference: np.ndarray, *, ul
     return BufferCheck(name, passed, b.size, int(bad.size), i, a[i].item(), b[i].item(), max_ulps)
 
 
-UNORM_LSB = 1                 # unorm8 images: the emulator filters with float weights, llvmpipe and the hardware with
-                              # 8-bit fixed-point ones; a texel filtered from several samples may round 1 LSB apart
+# unorm8 texels filtered: llvmpipe (lavapipe) lerps them in 8.8 fixed point (8-bit weights), the emulator with float
+# weights; measured on sampler_shared.comp, up to 0.39 LSB apart before the store, so a written unorm8 texel may
+# round 1 LSB the other way (docs/emulator.md). Float texels filter to within 1 ulp and compare exactly.
+UNORM_LSB = 1
 
 
 def compare_outputs(emulated: dict, reference: dict, reference_name: str = "PoCL", unorm_images=(),
@@ -105,6 +107,12 @@ def compare_outputs(emulated: dict, reference: dict, reference_name: str = "PoCL
 
 
 def unorm_image_names(launch) -> tuple[str, ...]:
-    """The written unorm8 images of a launch (compared within UNORM_LSB)."""
-    return tuple(a.name for a in launch.args if getattr(a, "kind", "") == "image" and a.access != "read_only"
-                 and IMAGE_FORMATS[a.format].unorm)
+    """The written unorm images of a launch that filters unorm texels (a read-only unorm image and a linear
+    sampler): those compare within UNORM_LSB; every other output compares exactly or by the float bound."""
+    args = list(launch.args)
+    unorm = [a for a in args if getattr(a, "kind", "") == "image" and IMAGE_FORMATS[a.format].unorm]
+    filters_unorm = any(a.access == "read_only" for a in unorm) and any(
+        getattr(a, "kind", "") == "sampler" and a.filtering == "linear" for a in args)
+    if not filters_unorm:
+        return ()
+    return tuple(a.name for a in unorm if a.access != "read_only")
