@@ -35,5 +35,9 @@ numba.config.CACHE_DIR = str(CACHE_DIR)      # also when numba was imported befo
 
 
 def njit(fn):
-    """Compile `fn` in nopython mode with the on-disk cache (the only decorator the core uses)."""
-    return numba.njit(cache=True)(fn)
+    """Compile `fn` in nopython mode with the on-disk cache (the only decorator the core uses). Without numba's
+    reference-counting runtime (_nrt=False): the state arrays are owned by the caller for the whole run, so the
+    compiled functions borrow them, and every call would otherwise incref and decref each of the state record's
+    arrays (measured: about half of the loop's time). A compiled function therefore allocates nothing (no arrays,
+    lists or sorted())."""
+    return numba.njit(cache=True, _nrt=False)(fn)

@@ -129,8 +129,20 @@ def prune(q, w, n, t):
 
 @njit
 def kth(q, w, n, k):
-    """The k-th smallest (0-based) of q[w, :n]."""
-    return sorted(q[w, :n])[k]
+    """The k-th smallest (0-based) of q[w, :n], found in place (n is at most QUEUE, and the loop allocates nothing):
+    the entry with fewer than k+1 entries below it and at least k+1 at or below it."""
+    for i in range(n):
+        v = q[w, i]
+        below = 0
+        at_or_below = 0
+        for j in range(n):
+            if q[w, j] < v:
+                below += 1
+            if q[w, j] <= v:
+                at_or_below += 1
+        if below <= k < at_or_below:
+            return v
+    return q[w, 0]
 
 
 @njit
