@@ -19,13 +19,19 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ToolchainError
+from .errors import BadInput, ToolchainError
 from .launch import Launch
 from .shader_launch import bind_buffers, push_constant_block
 
 LVP_ICD_JSON = "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json"
 WORKER = Path(__file__).with_name("lavapipe_worker.py")
 WORKER_TIMEOUT_S = 600
+# launch-file image formats (gcnsim.isa.image_formats) -> the Vulkan format with the same texel bytes; r11g11b10f
+# is not here: a launch holds it as 3 floats per texel, not packed
+VK_FORMATS = {"r32f": "VK_FORMAT_R32_SFLOAT", "rg32f": "VK_FORMAT_R32G32_SFLOAT",
+              "rgba32f": "VK_FORMAT_R32G32B32A32_SFLOAT", "r16f": "VK_FORMAT_R16_SFLOAT",
+              "rgba16f": "VK_FORMAT_R16G16B16A16_SFLOAT", "rgba8": "VK_FORMAT_R8G8B8A8_UNORM",
+              "r8": "VK_FORMAT_R8_UNORM", "rg8": "VK_FORMAT_R8G8_UNORM", "r16": "VK_FORMAT_R16_UNORM"}
 
 
 def run_launch(kernel, launch: Launch) -> dict[str, np.ndarray]:
@@ -36,6 +42,7 @@ def run_launch(kernel, launch: Launch) -> dict[str, np.ndarray]:
     where = f"kernel {kernel.name} (lavapipe)"
     launch.check_grid(where)
     bound = bind_buffers(kernel, launch, where)
+    _check_formats(bound, where)
     push = push_constant_block(kernel, launch, where)
     entry = "main" if kernel.language == "glsl" else kernel.name
     spirv = base64.b64decode(str(kernel.radv_abi.get("spirv_base64", "")))
@@ -55,6 +62,13 @@ def run_launch(kernel, launch: Launch) -> dict[str, np.ndarray]:
                 if r["kind"] == "buffer" or (r["kind"] == "image" and r["access"] != "read_only")}
 
 
+def _check_formats(bound, where: str) -> None:
+    for b in bound:
+        if b.arg.kind == "image" and b.arg.format not in VK_FORMATS:
+            raise BadInput(f"{where}: image {b.arg.name}: the lavapipe reference takes {', '.join(VK_FORMATS)} "
+                           f"images, not {b.arg.format}; run without --check, or give another format")
+
+
 def _resource(bound, path: Path) -> dict:
     """One argument as the worker takes it: its descriptor, and its data in a .npy file (rewritten with the final
     contents for buffers and written images)."""
@@ -65,7 +79,7 @@ def _resource(bound, path: Path) -> dict:
         np.save(path, np.ascontiguousarray(arg.data), allow_pickle=False)
         spec["path"] = str(path)
     if arg.kind == "image":
-        spec.update(format=arg.format, dims=arg.dims, access=arg.access)
+        spec.update(format=arg.format, vk_format=VK_FORMATS[arg.format], dims=arg.dims, access=arg.access)
     if arg.kind == "sampler":
         spec.update(normalized=arg.normalized_coords, addressing=arg.addressing, filtering=arg.filtering)
     return spec

@@ -64,8 +64,6 @@ def _buffer(phys, device, data: bytes, transfer: bool = False):
     return buf, memory, mapped
 
 
-VK_FORMATS = {"r32f": "VK_FORMAT_R32_SFLOAT", "rg32f": "VK_FORMAT_R32G32_SFLOAT",
-              "rgba32f": "VK_FORMAT_R32G32B32A32_SFLOAT", "rgba8": "VK_FORMAT_R8G8B8A8_UNORM"}
 ADDRESS_MODES = {"none": "VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE", "clamp_to_edge": "VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE",
                  "clamp": "VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_BORDER", "repeat": "VK_SAMPLER_ADDRESS_MODE_REPEAT",
                  "mirrored_repeat": "VK_SAMPLER_ADDRESS_MODE_MIRRORED_REPEAT"}
@@ -79,7 +77,7 @@ class Image:
         depth, height, width, _ = self.data.shape
         self.extent = vk.VkExtent3D(width=width, height=height, depth=depth)
         three_d = int(spec.get("dims", 2)) == 3
-        fmt = getattr(vk, VK_FORMATS[spec["format"]])
+        fmt = getattr(vk, spec["vk_format"])
         usage = (vk.VK_IMAGE_USAGE_SAMPLED_BIT | vk.VK_IMAGE_USAGE_STORAGE_BIT | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT
                  | vk.VK_IMAGE_USAGE_TRANSFER_DST_BIT)
         self.image = vk.vkCreateImage(device, vk.VkImageCreateInfo(

@@ -45,7 +45,8 @@ def test_descriptor_offsets_follow_radv_sizes_and_alignment():
     bindings = [{"set": 0, "binding": 2, "type": "combined_image_sampler"},
                 {"set": 0, "binding": 0, "type": "uniform_buffer"},
                 {"set": 0, "binding": 1, "type": "storage_image"}, {"set": 1, "binding": 0, "type": "sampler"}]
-    assert radv_abi.descriptor_offsets(bindings) == {(0, 0): 0, (0, 1): 32, (0, 2): 96, (1, 0): 0}
+    # a storage image takes 32 bytes in Mesa 22.3 (raymarch.comp's code: the combined sampler after it at byte 64)
+    assert radv_abi.descriptor_offsets(bindings) == {(0, 0): 0, (0, 1): 32, (0, 2): 64, (1, 0): 0}
 
 
 def test_declared_arguments_from_aco_and_llvm_text():

@@ -20,9 +20,11 @@ USER_SGPR_LIMIT = 16                     # compute: 16 user SGPRs (SPI_SHADER_US
 MAX_INLINE_PUSH_DWORDS = 32              # ac_shader_args.h AC_MAX_INLINE_PUSH_CONSTS
 MAX_INLINE_PUSH_DWORDS_WITH_POINTER = 8  # AC_MAX_INLINE_PUSH_CONSTS_WITH_INDIRECT
 MAX_PUSH_CONSTANT_BYTES = 256            # RADV's MAX_PUSH_CONSTANTS_SIZE (the inline mask is 64 dwords)
-# RADV's descriptor-set layout: (size in bytes, alignment) per descriptor (radv_descriptor_set.c)
+# RADV's descriptor-set layout: (size in bytes, alignment) per descriptor (radv_descriptor_set.c). A storage image
+# is 32 bytes (no FMASK descriptor) in Mesa 22.3: raymarch.comp's code reads the combined image sampler after a
+# storage image at binding 1 from byte 64, not 96 (`s_load_dwordx8 s[24:31], s[2:3], 0x40` on GFX8)
 DESCRIPTOR_BYTES = {"uniform_buffer": (16, 16), "storage_buffer": (16, 16), "uniform_texel_buffer": (16, 16),
-                    "storage_texel_buffer": (16, 16), "sampled_image": (64, 32), "storage_image": (64, 32),
+                    "storage_texel_buffer": (16, 16), "sampled_image": (64, 32), "storage_image": (32, 32),
                     "combined_image_sampler": (96, 32), "sampler": (16, 16)}
 
 _LOAD_CONST = re.compile(r"(ssa_\d+) = load_const \((0x[0-9a-f]+)")
