@@ -86,12 +86,41 @@ def _bind(kernel, index: int, arg, declared: dict, where: str) -> BoundBuffer:
     if arg.array_index >= count:
         raise BadInput(f"{where}: {_label(index, arg)} field 'index': {arg.array_index}, but set {key[0]} binding "
                        f"{key[1]} holds {count} descriptor(s)")
+    if isinstance(arg, BufferArg):
+        _check_buffer_size(index, arg, b, where)
+    elif isinstance(arg, ImageArg):
+        _check_image_shape(index, arg, b, where)
     from gcnsim.compile.radv_abi import DESCRIPTOR_BYTES
     offset = int(b["offset_bytes"]) + arg.array_index * DESCRIPTOR_BYTES[b["type"]][0]
     if isinstance(arg, SamplerArg) and b["type"] == "combined_image_sampler":
         offset += COMBINED_SAMPLER_OFFSET_BYTES
     return BoundBuffer(arg=arg, descriptor_set=key[0], binding=key[1], type=b["type"], offset_bytes=offset,
                        array_index=arg.array_index)
+
+
+def _check_buffer_size(index: int, arg: BufferArg, b: dict, where: str) -> None:
+    """The buffer against the block the shader declares there: at least its fixed bytes (all of a uniform block),
+    and a runtime-sized array `T data[]` at its end in whole elements."""
+    size, name = arg.data.nbytes, f"{b['type']} '{b.get('name', '')}' (set {b['set']} binding {b['binding']})"
+    stride = int(b.get("runtime_stride_bytes", 0))
+    start = int(b.get("runtime_offset_bytes", 0)) if stride else int(b.get("block_bytes", 0))
+    if size < start:
+        raise BadInput(f"{where}: {_label(index, arg)} field 'count': {size} bytes, but the shader's {name} is "
+                       f"{start} bytes; give count = {-(-start // arg.data.dtype.itemsize)} {arg.data.dtype.name}")
+    if stride and (size - start) % stride:
+        raise BadInput(f"{where}: {_label(index, arg)} field 'count': {size} bytes is not "
+                       f"{f'a {start}-byte header and ' if start else ''}a whole number of {stride}-byte elements "
+                       f"of the shader's {name} array")
+
+
+def _check_image_shape(index: int, arg: ImageArg, b: dict, where: str) -> None:
+    dims, fmt = b.get("dims"), b.get("format")
+    if isinstance(dims, int) and dims in (2, 3) and arg.dims != dims:
+        raise BadInput(f"{where}: {_label(index, arg)}: a {arg.dims}-D image for the shader's {dims}-D "
+                       f"{b['type']} '{b.get('name', '')}' (give depth > 1 for a 3-D image, none for 2-D)")
+    if fmt and b["type"] == "storage_image" and fmt != arg.format:
+        raise BadInput(f"{where}: {_label(index, arg)} field 'format': {arg.format}, but the shader declares the "
+                       f"storage image '{b.get('name', '')}' {fmt}; use format = \"{fmt}\"")
 
 
 def push_constant_block(kernel, launch: Launch, where: str) -> bytes:

@@ -78,3 +78,47 @@ def test_glsl_group_size_comes_from_local_size(run_cli, tmp_path):
     (tmp_path / "l.toml").write_text(text)
     code, _, err = run_cli(["simulate", SHADERS_DIR / "starter" / "copy.comp", "--launch", tmp_path / "l.toml"])
     assert code == 2 and "requires a group of 64x1x1 (layout(local_size_*)/[numthreads])" in err
+
+
+def _shader_launch(tmp_path, stem: str, *edits: tuple[str, str]):
+    """A copy of shaders/launches/<stem>.toml with its .npy paths made absolute and `edits` applied."""
+    import re
+
+    from gcnsim.paths import SHADERS_DIR
+    folder = SHADERS_DIR / "launches"
+    text = re.sub(r'path = "([^"/]+\.npy)"', lambda m: f'path = "{folder / m.group(1)}"',
+                  (folder / f"{stem}.toml").read_text())
+    for old, new in edits:
+        assert old in text
+        text = text.replace(old, new)
+    path = tmp_path / f"{stem}.toml"
+    path.write_text(text)
+    return path
+
+
+def test_uniform_block_must_fit_in_its_buffer(run_cli, tmp_path):
+    """raymarch.comp's Camera block is 224 bytes: a 200-byte buffer is refused before anything runs."""
+    from gcnsim.paths import SHADERS_DIR
+    path = _shader_launch(tmp_path, "glsl_raymarch", ("count = 56\ninit = \"file\"", "count = 50\ninit = \"zeros\""))
+    code, _, err = run_cli(["simulate", SHADERS_DIR / "starter" / "raymarch.comp", "--launch", path, "--no-timing"])
+    assert code == 2 and "args[0] (camera) field 'count': 200 bytes" in err
+    assert "uniform_buffer 'Camera' (set 0 binding 0) is 224 bytes; give count = 56 float32" in err
+
+
+def test_runtime_array_buffer_in_whole_elements(run_cli, tmp_path):
+    from gcnsim.paths import SHADERS_DIR
+    path = _shader_launch(tmp_path, "glsl_pom", ("count = 2048", "count = 2047"))
+    code, _, err = run_cli(["simulate", SHADERS_DIR / "pom" / "pom.comp", "--launch", path, "--no-timing"])
+    assert code == 2 and "args[4] (texcoords) field 'count': 8188 bytes is not a whole number of 8-byte" in err
+
+
+def test_storage_image_format_and_image_dimensions(run_cli, tmp_path):
+    from gcnsim.paths import SHADERS_DIR
+    source = SHADERS_DIR / "starter" / "raymarch.comp"
+    path = _shader_launch(tmp_path, "glsl_raymarch", ('format = "rgba16f"', 'format = "rgba8"'))
+    code, _, err = run_cli(["simulate", source, "--launch", path, "--no-timing"])
+    assert code == 2 and "args[1] (result) field 'format': rgba8, but the shader declares the storage image " \
+                         "'result' rgba16f" in err
+    path = _shader_launch(tmp_path, "glsl_raymarch", ("depth = 16\n", ""))
+    code, _, err = run_cli(["simulate", source, "--launch", path, "--no-timing"])
+    assert code == 2 and "args[2] (density): a 2-D image for the shader's 3-D combined_image_sampler" in err

@@ -51,17 +51,39 @@ def _descriptor_type(section: str, type_name: str) -> str:
 
 
 def reflected_bindings(reflection: dict) -> list[dict]:
-    """Every descriptor binding of the shader: set, binding, Vulkan descriptor type, array count, name."""
+    """Every descriptor binding of the shader: set, binding, Vulkan descriptor type, array count, name; what a
+    launch is checked against before it runs: a buffer block's fixed bytes (`block_bytes`) and, when it ends in a
+    runtime-sized array, where it starts and its stride (`runtime_offset_bytes`, `runtime_stride_bytes`); an image's dimensions (`dims`: 1, 2, 3, or
+    "cube") and a storage image's declared format (`format`, GLSL's name: rgba16f, rgba8 ...)."""
     bindings = []
     for section in REFLECTED_SECTIONS:
         for res in reflection.get(section, []):
             count = 1
             for dim in res.get("array", []):
                 count *= max(int(dim), 1)   # a runtime-sized array (0) gets one descriptor here
-            bindings.append({"set": int(res.get("set", 0)), "binding": int(res.get("binding", 0)),
-                             "type": _descriptor_type(section, str(res.get("type", ""))), "count": count,
-                             "name": res.get("name", "")})
+            entry = {"set": int(res.get("set", 0)), "binding": int(res.get("binding", 0)),
+                     "type": _descriptor_type(section, str(res.get("type", ""))), "count": count,
+                     "name": res.get("name", "")}
+            entry.update(_shape(section, res, reflection.get("types", {})))
+            bindings.append(entry)
     return sorted(bindings, key=lambda b: (b["set"], b["binding"]))
+
+
+def _shape(section: str, res: dict, types: dict) -> dict:
+    if section in ("ubos", "ssbos"):
+        shape = {"block_bytes": int(res.get("block_size", 0))}
+        members = types.get(str(res.get("type", "")), {}).get("members", [])
+        if members and list(members[-1].get("array", []))[:1] == [0]:     # `vec4 data[];`
+            shape.update(runtime_offset_bytes=int(members[-1].get("offset", 0)),
+                         runtime_stride_bytes=int(members[-1].get("array_stride", 0)))
+        return shape
+    dim = _DIMENSION.search(str(res.get("type", "")))
+    if dim is None or "Buffer" in str(res.get("type", "")):
+        return {}
+    shape = {"dims": "cube" if dim.group(1) == "Cube" else _COORDS[dim.group(1)] if dim.group(1) != "1D" else 1}
+    if section == "images" and res.get("format") not in (None, "", "unknown"):
+        shape["format"] = GLSL_FORMATS.get(str(res["format"]), str(res["format"]))
+    return shape
 
 
 def binding_collisions(bindings: list[dict]) -> list[tuple[dict, dict]]:
@@ -118,6 +140,7 @@ def push_constant_bytes(reflection: dict) -> int:
     return (total + 3) // 4 * 4
 
 
+GLSL_FORMATS = {"r11f_g11f_b10f": "r11g11b10f"}      # GLSL format qualifiers spelled otherwise in launch files
 _DIMENSION = re.compile(r"(1D|2D|3D|Cube|Rect)(MS)?")
 _COORDS = {"1D": 1, "2D": 2, "Rect": 2, "3D": 3, "Cube": 2}   # a cube's face (and any array layer) comes with DA
 
