@@ -36,10 +36,13 @@ def _reference(path):
 
 def test_every_starter_shader_family_has_a_launch():
     names = {p.stem for p in LAUNCHES}
-    assert len(LAUNCHES) >= 25
+    assert len(LAUNCHES) >= 28
     assert {"glsl_copy", "glsl_alu_chain", "glsl_sgpr_pressure", "glsl_lds_limit", "glsl_vgpr_live_160",
             "glsl_image_sample", "glsl_image_load", "hlsl_sample_vs_load_SampleProbes", "glsl_sampler_shared",
-            "hlsl_sampler_lesson_PerTextureSamplers"} <= names
+            "hlsl_sampler_lesson_PerTextureSamplers", "glsl_raymarch", "glsl_pom", "glsl_gi_runtime"} <= names
+    sources = {tomllib.loads(p.read_text())["source"] for p in LAUNCHES}
+    shaders = {str(p.relative_to(SHADERS_DIR)) for suffix in SHADER_SUFFIXES for p in SHADERS_DIR.rglob(f"*{suffix}")}
+    assert shaders <= sources, f"shaders without a launch file: {sorted(shaders - sources)}"
 
 
 @pytest.mark.parametrize("compiler", ("aco", "llvm"))
