@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import lavapipe_sets
 from .errors import BadInput, ToolchainError
 from .launch import Launch
 from .shader_launch import bind_buffers, push_constant_block
@@ -49,14 +50,19 @@ def run_launch(kernel, launch: Launch) -> dict[str, np.ndarray]:
     if not spirv:
         raise ToolchainError("lavapipe", f"kernel {kernel.name}: the compiled kernel carries no SPIR-V (a cache "
                                          f"entry from an older gcnsim?); run with GCNSIM_NO_CACHE=1")
+    layout = [dict(b) for b in kernel.radv_abi.get("bindings", [])]
     with tempfile.TemporaryDirectory(prefix="gcnsim-lvp-") as tmp:
+        resources = [_resource(b, Path(tmp) / f"arg{i}.npy") for i, b in enumerate(bound)]
+        if lavapipe_sets.needs_folding(layout):       # more sets than lavapipe binds: all in set 0
+            folded = lavapipe_sets.folded_bindings(layout)
+            spirv = lavapipe_sets.fold_spirv(spirv, folded)
+            for item in layout + resources:
+                item["set"], item["binding"] = 0, folded[(int(item["set"]), int(item["binding"]))]
         spv = Path(tmp) / "shader.spv"
         spv.write_bytes(spirv)
-        resources = [_resource(b, Path(tmp) / f"arg{i}.npy") for i, b in enumerate(bound)]
         groups = list(launch.num_groups) + [1] * (3 - len(launch.num_groups))
-        request = {"spirv_path": str(spv), "entry": entry, "layout": list(kernel.radv_abi.get("bindings", [])),
-                   "resources": resources, "push_constants_hex": push.hex(), "push_constant_bytes": len(push),
-                   "groups": groups}
+        request = {"spirv_path": str(spv), "entry": entry, "layout": layout, "resources": resources,
+                   "push_constants_hex": push.hex(), "push_constant_bytes": len(push), "groups": groups}
         _run_worker(request, tmp)
         return {r["name"]: np.load(r["path"], allow_pickle=False) for r in resources
                 if r["kind"] == "buffer" or (r["kind"] == "image" and r["access"] != "read_only")}

@@ -92,3 +92,20 @@ def test_only_filtered_unorm8_texels_get_the_lsb():
     (llvmpipe's 8-bit fixed-point weights, the emulator's float ones): its rgba8 result within 1 LSB."""
     assert unorm_image_names(load_launch(SHADERS_DIR / "launches" / "glsl_image_sample.toml")) == ()
     assert unorm_image_names(load_launch(SHADERS_DIR / "launches" / "glsl_sampler_shared.toml")) == ("result",)
+
+
+@pytest.mark.parametrize("compiler", ("aco", "llvm"))
+@pytest.mark.parametrize("target", TARGETS)
+def test_descriptor_set_table(target, compiler):
+    """15 sets do not fit in RADV's user SGPRs: its code loads each set's address from a table (user SGPR 2). The
+    emulator builds the table; lavapipe (8 sets at most) runs the same code with every set folded into set 0."""
+    from gcnsim.lavapipe import run_launch
+    folder = SHADERS_DIR.parent / "tests" / "shaders" / "radv"
+    launch = load_launch(folder / "descriptor_sets.toml")
+    kernel = compile_source(folder / "descriptor_sets.comp", target, compiler=compiler)[0]
+    assert [a["kind"] for a in kernel.radv_abi["user_data"]][:2] == ["ring_offsets", "descriptor_set_table"]
+    reference = run_launch(kernel, launch)
+    inputs = [launch.arg(f"v{i}").data.astype(np.float64) for i in range(1, 15)]
+    assert np.allclose(reference["v0"], np.sum(inputs, axis=0), rtol=1e-5)     # lavapipe really ran it
+    checks = compare_outputs(emulate(kernel, launch, record=False).outputs, reference, "lavapipe")
+    assert all(c.ok for c in checks), "; ".join(c.describe() for c in checks if not c.ok)

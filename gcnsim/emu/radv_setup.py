@@ -1,7 +1,8 @@
 """RADV's compute ABI as the emulator sets it up for GLSL/HLSL shaders (docs/kernel-abi.md, "RADV compute ABI").
 
-Memory: every allocation sits below 4 GiB, because RADV's code reaches descriptor sets and the push-constant
-block through 32-bit pointers whose high half is the device's address32_hi (0 on the null device RADV compiles
+Memory: every allocation sits below 4 GiB, because RADV's code reaches descriptor sets (directly, or through a
+table of 32-bit set addresses when the sets do not fit in user SGPRs) and the push-constant block through 32-bit
+pointers whose high half is the device's address32_hi (0 on the null device RADV compiles
 for: ACO's code sets it with `s_mov_b32 s3, 0`). Each descriptor set is one allocation holding the descriptors at
 RADV's offsets (gcnsim.compile.radv_abi.descriptor_offsets); a buffer descriptor is the 4-dword V# RADV writes
 (base address, num_records = the buffer's size in bytes, dword 3 = DST_SEL xyzw, 32-bit float format).
@@ -40,9 +41,6 @@ def check_supported(kernel) -> None:
             f"kernel {kernel.name}: RADV declared SGPR arguments of sizes {list(declared)}, gcnsim's model of "
             f"RADV's compute ABI expects {[a['kind'] for a in layout]}; the emulator cannot set this shader up "
             f"(docs/kernel-abi.md, RADV compute ABI)")
-    if any(a["kind"] == "descriptor_set_table" for a in layout):
-        raise UnsupportedInstruction(f"kernel {kernel.name}: its descriptor sets do not fit in user SGPRs (RADV "
-                                     f"passes a table of them); the emulator does not set that up yet")
 
 
 def sgpr_layout(kernel) -> list[dict]:
@@ -82,8 +80,9 @@ def _descriptor(run, mem, arg) -> np.ndarray:
 
 
 def lay_out_memory(run, kernel, launch) -> dict[str, int]:
-    """Buffers, descriptor sets, the push-constant block, the group counts; returns the user-data values by
-    kind: {"set:<n>": address, "push": address, "push_bytes": bytes, "grid": address}."""
+    """Buffers, descriptor sets (and their table), the push-constant block, the group counts; returns the user-data
+    values by kind: {"set:<n>": address, "set_table": address, "push": address, "push_bytes": bytes, "grid":
+    address}."""
     mem = run.memory
     where = f"kernel {kernel.name}"
     bound = bind_buffers(kernel, launch, where)
@@ -101,6 +100,9 @@ def lay_out_memory(run, kernel, launch) -> dict[str, int]:
     values: dict[str, object] = {}
     for index, words in set_words.items():
         values[f"set:{index}"] = mem.allocate(f"descriptor set {index}", words, "constant").base
+    if any(a["kind"] == "descriptor_set_table" for a in kernel.radv_abi.get("user_data", [])):
+        table = np.array([values.get(f"set:{i}", 0) for i in range(max(set_words, default=-1) + 1)], "<u4")
+        values["set_table"] = mem.allocate("descriptor set table", table, "constant").base
     push = push_constant_block(kernel, launch, where)
     values["push_bytes"] = push
     if push:
@@ -123,6 +125,8 @@ def initial_registers(st, kernel, values: dict, group_ids: np.ndarray, waves_per
             st.sgpr[row], st.sgpr[row + 1] = np.uint32(SCRATCH_BASE[0]), np.uint32(SCRATCH_BASE[1])
         elif kind == "descriptor_set":
             st.sgpr[row] = np.uint32(values.get(f"set:{arg['set']}", 0))
+        elif kind == "descriptor_set_table":    # 32-bit set addresses, one per set index (set n at byte 4n)
+            st.sgpr[row] = np.uint32(values["set_table"])
         elif kind == "push_constant_pointer":
             st.sgpr[row] = np.uint32(values.get("push", 0))
         elif kind == "push_constant":
