@@ -18,7 +18,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("functional reference", ("gcnsim.pocl", "gcnsim.lavapipe", "gcnsim.lavapipe_worker", "gcnsim.lavapipe_sets",
                               "gcnsim.launch",
                               "gcnsim.launchfile", "gcnsim.launch_check", "gcnsim.shader_launch")),
-    ("emu", ("gcnsim.emu",)),
+    ("emu", ("gcnsim.emu", "gcnsim.emu_vliw")),
     ("timing", ("gcnsim.timing",)),
     ("pipeline", ("gcnsim.api", "gcnsim.pipeline")),
     ("workloads", ("effects",)),

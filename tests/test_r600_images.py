@@ -46,6 +46,6 @@ def test_images_launch_compiles_to_tex_sample_and_a_typed_rat_store():
     assert [(b["id"], b["arg"]) for b in by_kind["tex"]] == [(2, 0), (3, 1), (4, 2)]
     assert [(b["id"], b["arg"]) for b in by_kind["rat"]] == [(1, 4)]
     # the sampler argument is 0; the five constant samplers and the load sampler (0x12) follow
-    assert sorted(b.get("sampler_bits", -1) for b in by_kind["sampler"]) == [-1, 18, 23, 34, 35, 37, 41]
+    assert sorted(b.get("sampler_bits", -1) for b in by_kind["sampler"]) == [-1, 20, 23, 34, 35, 37, 41]
     assert k.isa_text.count("TEX_SAMPLE ") == 8 and "CT:UUUU" in k.isa_text
     assert "MEM_RAT STORE_TYPED RAT(1)" in k.isa_text

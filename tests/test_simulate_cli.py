@@ -79,7 +79,7 @@ def test_effect_pass_with_check(run_cli):
 
 def test_targets_and_sources_outside_the_emulator_are_bad_input(run_cli):
     code, _, err = run_cli(["simulate", LAUNCHES / "copy.cl", "--launch", LAUNCHES / "copy.toml", "--target",
-                            "hd5870"])
+                            "xenos"])
     assert code == 2 and "GFX6-GFX9" in err
     code, _, err = run_cli(["simulate", SHADERS_DIR / "starter" / "copy.comp", "--launch", LAUNCHES / "copy.toml"])
     assert code == 2 and "args[0] (src) field 'binding'" in err and "set 0 binding 0 storage_buffer" in err

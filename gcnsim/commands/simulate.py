@@ -36,6 +36,8 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     target = with_overrides(load_target(args.target), parse_set_options(args.overrides))
     generation = str(getattr(target, "generation", ""))
+    if generation == "terascale":
+        return _run_vliw(args, target)
     if generation not in GCN_GENERATIONS:
         raise BadInput(f"target {target.name} is {generation or 'of unknown generation'}; the emulator runs GFX6-GFX9 "
                        f"GCN code ({', '.join(GCN_GENERATIONS)}): use e.g. --target ps4, hd7970 or r9-nano")
@@ -58,6 +60,24 @@ def run(args) -> int:
         ref = doc.get("reference", "PoCL")
         raise KernelFailure(f"--check: the emulator's buffers differ from {ref}'s (see above)") if not args.json \
             else KernelFailure(f"--check failed: the emulator's buffers differ from {ref}'s")
+    return 0
+
+
+def _run_vliw(args, target) -> int:
+    """TeraScale (hd5870): the Evergreen emulator, no timing model yet (gcnsim/commands/simulate_vliw.py)."""
+    from gcnsim.compile.terascale import libclc_for
+    from .simulate_vliw import render_vliw, simulate_vliw
+    if not libclc_for(target.mcpu).exists():
+        raise BadInput(f"target {target.name} (mcpu {target.mcpu}) has no OpenCL C compiler here, so nothing to "
+                       f"emulate; use hd5870")
+    if args.max_instructions is not None and args.max_instructions <= 0:
+        raise BadInput(f"--max-instructions {args.max_instructions}: give a positive instruction count")
+    doc = simulate_vliw(args, target)
+    failed = any(p["check"] == "fail" for p in doc.get("passes", [doc]))
+    doc = envelope(doc, target_config=target_config(target))
+    print(dumps(doc) if args.json else render_vliw(doc))
+    if failed:
+        raise KernelFailure("--check failed: the Evergreen emulator's buffers differ from PoCL's")
     return 0
 
 

@@ -47,6 +47,7 @@ VLIW_STATISTICS = ("gprs_128bit", "stack_size", "alu_clauses", "fetch_clauses", 
 SQ_PGM_RESOURCES_LS = 0x288D4
 SQ_LDS_ALLOC = 0x288E8
 ISA_SOURCE = "clang-16 -target r600-- -S: TeraScale VLIW clause code (not GCN)"
+_EXTERNAL_GLOBAL = re.compile(r"^@([\w.$]+) = external (?:[a-z_]+ )*(?:addrspace\(\d+\) )?(?:global|constant) ", re.M)
 _FUNCTION_PREFIX = re.compile(r"^in function \S+ .*?\): ")   # LLVM's "in function K void (ptr, ...): "
 _NODE_ADDRESS = re.compile(r"0x[0-9a-f]{6,}: ")                   # SelectionDAG node addresses differ per run
 _ERROR_LINE = re.compile(r"(?:^|\n)(?:error: [^:\n]*:\d+:\d+: |LLVM ERROR: )(.+)")
@@ -180,6 +181,14 @@ def _one_kernel(module: Path, name: str, tmp: Path, target: Any):
     llc = [_tool(LLC), "-march=r600", f"-mcpu={target.mcpu}", "-O3", str(extracted)]
     asm_cmd, obj_cmd = [*llc, "-o", str(asm_path)], [*llc, "-filetype=obj", "-o", str(obj_path)]
     _run_tool("llvm-extract-16", extract, name, target)
+    # llvm-extract leaves the constant tables libclc's functions read (log2's LOG_INV_TBL ...) as declarations:
+    # extract them too, so the object carries them after the code, where LLVM puts r600 constants
+    for _ in range(4):
+        missing = _EXTERNAL_GLOBAL.findall(extracted.read_text())
+        if not missing:
+            break
+        extract[3:3] = [f"--glob={g}" for g in missing if f"--glob={g}" not in extract]
+        _run_tool("llvm-extract-16", extract, name, target)
     text, bindings = r600_images.with_image_metadata(extracted.read_text(), name)
     samplers = sum(1 for b in bindings if b["kind"] == "sampler")
     if samplers > r600_images.MAX_SAMPLERS:
@@ -189,8 +198,9 @@ def _one_kernel(module: Path, name: str, tmp: Path, target: Any):
     commands = [extract, asm_cmd, obj_cmd]
     applied = _llc_with_remedies(asm_cmd, extracted, name, target, commands)
     _run_tool("llc-16", obj_cmd, name, target)
+    data = _constant_data(obj_path, tmp)
     return (asm_path.read_text(), _symbol_sizes(obj_path).get(name, 0), tuple(commands),
-            {"bindings": bindings, "warnings": tuple(applied)})
+            {"bindings": bindings + data, "warnings": tuple(applied)})
 
 
 # LLVM 16 r600 failures an IR rewrite of the extracted kernel avoids (docs/older-targets.md), tried in turn:
@@ -281,6 +291,22 @@ def _record(asm, meta: dict, code_bytes: int, source: Path, target: Any, command
         code_bytes=code_bytes, compiler_waves_per_simd=None, reqd_work_group_size=meta.get("reqd_work_group_size"),
         config_registers=asm.config_registers, statistics=stats, command=commands, isa_source=ISA_SOURCE,
         kernel_args=args, resources=tuple(bindings), warnings=tuple(warnings))
+
+
+def _constant_data(obj_path: Path, tmp: Path) -> tuple[dict, ...]:
+    """The constant tables LLVM placed in .text after the kernel (VTX buffer 2 reads them; the literal `@NAME`
+    is their address): name, byte offset in .text and contents, for the emulator to load."""
+    nm = subprocess.run([_tool(LLVM_NM), "-S", "--defined-only", str(obj_path)], capture_output=True, text=True)
+    symbols = [line.split() for line in nm.stdout.splitlines()]
+    symbols = [(p[3], int(p[0], 16), int(p[1], 16)) for p in symbols if len(p) == 4 and p[2] in "VvDdRr"]
+    if not symbols:
+        return ()
+    dump = tmp / f"{obj_path.stem}.text.bin"
+    subprocess.run([_tool("llvm-objcopy-16"), f"--dump-section=.text={dump}", str(obj_path), str(tmp / "x.o")],
+                   capture_output=True, check=False)
+    text = dump.read_bytes() if dump.is_file() else b""
+    return tuple({"kind": "constant_data", "symbol": sym, "offset_bytes": off, "hex": text[off:off + size].hex()}
+                 for sym, off, size in sorted(symbols, key=lambda s: s[1]) if off + size <= len(text))
 
 
 def _symbol_sizes(obj_path: Path) -> dict[str, int]:

@@ -12,7 +12,7 @@
 ; OpenCL sampler bits (CLK_*); constant samplers are their bits as a pointer value.
 ; Every fetch is TEX_SAMPLE with unnormalised coordinates (CT:UUUU): normalised samplers scale by the image
 ; size first (a select on the sampler's bit 0), so one TEX serves both kinds. Integer-coordinate reads without
-; a sampler sample the texel centre through the constant sampler 0x12 (unnormalised, clamp-to-edge, nearest):
+; a sampler sample the texel centre through the constant sampler 0x14 (unnormalised, clamp to border, nearest: out-of-range loads read 0, as PoCL and GCN image_load give):
 ; llvm.r600.txf (TEX_LD) and llvm.r600.txl do not select in LLVM 16. Writes are MEM_RAT STORE_TYPED.
 target datalayout = "e-p:32:32-i64:64-v16:16-v24:32-v32:32-v48:64-v96:128-v192:256-v256:256-v512:512-v1024:1024-v2048:2048-n32:64-S32-A5-G1"
 target triple = "r600-unknown-unknown"
@@ -92,7 +92,7 @@ define linkonce_odr <4 x float> @_Z11read_imagef14ocl_image2d_ro11ocl_samplerDv2
 }
 
 define linkonce_odr <4 x float> @_Z11read_imagef14ocl_image2d_roDv2_i(ptr addrspace(4) %img, <2 x i32> %c) alwaysinline {
-  %smp = call ptr addrspace(4) @__translate_sampler_initializer(i32 18)
+  %smp = call ptr addrspace(4) @__translate_sampler_initializer(i32 20)
   %v = call <4 x float> @_Z11read_imagef14ocl_image2d_ro11ocl_samplerDv2_i(ptr addrspace(4) %img, ptr addrspace(4) %smp, <2 x i32> %c)
   ret <4 x float> %v
 }
@@ -125,7 +125,7 @@ define linkonce_odr <4 x float> @_Z11read_imagef14ocl_image3d_ro11ocl_samplerDv4
 }
 
 define linkonce_odr <4 x float> @_Z11read_imagef14ocl_image3d_roDv4_i(ptr addrspace(4) %img, <4 x i32> %c) alwaysinline {
-  %smp = call ptr addrspace(4) @__translate_sampler_initializer(i32 18)
+  %smp = call ptr addrspace(4) @__translate_sampler_initializer(i32 20)
   %v = call <4 x float> @_Z11read_imagef14ocl_image3d_ro11ocl_samplerDv4_i(ptr addrspace(4) %img, ptr addrspace(4) %smp, <4 x i32> %c)
   ret <4 x float> %v
 }
