@@ -38,18 +38,8 @@ VK_FORMATS = {"r32f": "VK_FORMAT_R32_SFLOAT", "rg32f": "VK_FORMAT_R32G32_SFLOAT"
 def run_launch(kernel, launch: Launch) -> dict[str, np.ndarray]:
     """`kernel`: the CompiledKernel of the shader: its reflection decides the bindings and push constants, and its
     SPIR-V (the module RADV compiled, kept in radv_abi) is what runs."""
-    if not Path(LVP_ICD_JSON).is_file():
-        raise ToolchainError("lavapipe", f"{LVP_ICD_JSON} missing; install the Debian package mesa-vulkan-drivers")
-    where = f"kernel {kernel.name} (lavapipe)"
-    launch.check_grid(where)
-    bound = bind_buffers(kernel, launch, where)
-    _check_formats(bound, where)
-    push = push_constant_block(kernel, launch, where)
+    bound, push, spirv = check_reference(kernel, launch)
     entry = "main" if kernel.language == "glsl" else kernel.name
-    spirv = base64.b64decode(str(kernel.radv_abi.get("spirv_base64", "")))
-    if not spirv:
-        raise ToolchainError("lavapipe", f"kernel {kernel.name}: the compiled kernel carries no SPIR-V (a cache "
-                                         f"entry from an older gcnsim?); run with GCNSIM_NO_CACHE=1")
     layout = [dict(b) for b in kernel.radv_abi.get("bindings", [])]
     with tempfile.TemporaryDirectory(prefix="gcnsim-lvp-") as tmp:
         resources = [_resource(b, Path(tmp) / f"arg{i}.npy") for i, b in enumerate(bound)]
@@ -66,6 +56,47 @@ def run_launch(kernel, launch: Launch) -> dict[str, np.ndarray]:
         _run_worker(request, tmp)
         return {r["name"]: np.load(r["path"], allow_pickle=False) for r in resources
                 if r["kind"] == "buffer" or (r["kind"] == "image" and r["access"] != "read_only")}
+
+
+# SPIR-V capabilities of subgroup operations (GroupNonUniform*, and the KHR ballot/vote extensions)
+SUBGROUP_CAPABILITIES = {61: "GroupNonUniform", 62: "GroupNonUniformVote", 63: "GroupNonUniformArithmetic",
+                         64: "GroupNonUniformBallot", 65: "GroupNonUniformShuffle",
+                         66: "GroupNonUniformShuffleRelative", 67: "GroupNonUniformClustered",
+                         68: "GroupNonUniformQuad", 4423: "SubgroupBallotKHR", 4431: "SubgroupVoteKHR"}
+_OP_CAPABILITY = 17
+
+
+def check_reference(kernel, launch: Launch) -> tuple[list, bytes, bytes]:
+    """What lavapipe cannot run the same way as the GPU, refused before any work (exit 2): image formats it is not
+    given, subgroup operations; returns the bound arguments, the push-constant bytes and the SPIR-V."""
+    if not Path(LVP_ICD_JSON).is_file():
+        raise ToolchainError("lavapipe", f"{LVP_ICD_JSON} missing; install the Debian package mesa-vulkan-drivers")
+    where = f"kernel {kernel.name} (lavapipe)"
+    launch.check_grid(where)
+    bound = bind_buffers(kernel, launch, where)
+    _check_formats(bound, where)
+    push = push_constant_block(kernel, launch, where)
+    spirv = base64.b64decode(str(kernel.radv_abi.get("spirv_base64", "")))
+    if not spirv:
+        raise ToolchainError("lavapipe", f"kernel {kernel.name}: the compiled kernel carries no SPIR-V (a cache "
+                                         f"entry from an older gcnsim?); run with GCNSIM_NO_CACHE=1")
+    _refuse_subgroups(spirv, where)
+    return bound, push, spirv
+
+
+def _refuse_subgroups(spirv: bytes, where: str) -> None:
+    """lavapipe's subgroups are 8 lanes (llvmpipe's 256-bit vectors), GCN's waves 64: a shader that reduces, votes or
+    shuffles across its subgroup computes another function there, so the check would compare the wrong thing."""
+    words = [int.from_bytes(spirv[i:i + 4], sys.byteorder) for i in range(20, len(spirv) - len(spirv) % 4, 4)]
+    used, pos = [], 0
+    while pos < len(words) and words[pos] >> 16:
+        if words[pos] & 0xFFFF == _OP_CAPABILITY and words[pos + 1] in SUBGROUP_CAPABILITIES:
+            used.append(SUBGROUP_CAPABILITIES[words[pos + 1]])
+        pos += words[pos] >> 16
+    if used:
+        raise BadInput(f"{where}: the shader uses subgroup operations (SPIR-V {', '.join(used)}); lavapipe's "
+                       f"subgroups are 8 invocations wide and GCN's waves 64, so --check cannot compare their "
+                       f"results: run without --check (the emulator runs them with 64-lane waves)")
 
 
 def _check_formats(bound, where: str) -> None:

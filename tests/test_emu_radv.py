@@ -109,3 +109,35 @@ def test_descriptor_set_table(target, compiler):
     assert np.allclose(reference["v0"], np.sum(inputs, axis=0), rtol=1e-5)     # lavapipe really ran it
     checks = compare_outputs(emulate(kernel, launch, record=False).outputs, reference, "lavapipe")
     assert all(c.ok for c in checks), "; ".join(c.describe() for c in checks if not c.ok)
+
+
+RADV_TESTS = SHADERS_DIR.parent / "tests" / "shaders" / "radv"
+
+
+@pytest.mark.parametrize("compiler", ("aco", "llvm"))
+@pytest.mark.parametrize("target", TARGETS)
+def test_group_counts_pointer_shared_memory_and_atomics(target, compiler):
+    """gl_NumWorkGroups: ACO declares the 64-bit group-count pointer as two 1-SGPR arguments (the emulator refused
+    such shaders: 'RADV declared SGPR arguments of sizes [2, 1, 1, 1, 1, 1]')."""
+    from gcnsim.lavapipe import run_launch
+    launch = load_launch(RADV_TESTS / "num_workgroups.toml")
+    kernel = compile_source(RADV_TESTS / "num_workgroups.comp", target, compiler=compiler)[0]
+    reference = run_launch(kernel, launch)
+    assert reference["hits"].tolist() == [160] * 4 and reference["data"][0] == 63 * 4
+    checks = compare_outputs(emulate(kernel, launch, record=False).outputs, reference, "lavapipe")
+    assert all(c.ok for c in checks), "; ".join(c.describe() for c in checks if not c.ok)
+
+
+def test_subgroup_operations_are_refused_by_the_check(run_cli, tmp_path):
+    """lavapipe's subgroups are 8 lanes, GCN's waves 64: --check refuses before any work, simulate alone runs."""
+    source = tmp_path / "reduce.comp"
+    source.write_text((RADV_TESTS / "num_workgroups.comp").read_text().replace(
+        "#version 450\n", "#version 450\n#extension GL_KHR_shader_subgroup_arithmetic : require\n").replace(
+        "tile[63 - gl_LocalInvocationIndex]", "subgroupAdd(tile[63 - gl_LocalInvocationIndex])"))
+    launch = tmp_path / "reduce.toml"
+    launch.write_text((RADV_TESTS / "num_workgroups.toml").read_text().replace('"num_workgroups"', '"reduce"'))
+    code, _, err = run_cli(["simulate", source, "--launch", launch, "--check", "--no-timing"])
+    assert code == 2 and "subgroup operations (SPIR-V GroupNonUniform, GroupNonUniformArithmetic)" in err
+    assert "emulating" not in err
+    code, _, err = run_cli(["simulate", source, "--launch", launch, "--no-timing", "--json"])
+    assert code == 0, err

@@ -105,6 +105,7 @@ def _simulate_source(args, target) -> dict:
     reference = None
     if args.check and shader:                # the kernel's own SPIR-V: its defines, includes and shifts
         from gcnsim import lavapipe
+        lavapipe.check_reference(kernel, launch)     # what lavapipe cannot compare: exit 2 before the work
         reference = lambda: lavapipe.run_launch(kernel, launch)  # noqa: E731
     elif args.check:
         from gcnsim.pocl import run_launch

@@ -36,11 +36,19 @@ def check_supported(kernel) -> None:
     abi = kernel.radv_abi
     layout = abi.get("user_data", [])
     declared = abi.get("declared_sgpr_args")
-    if declared is not None and list(declared) != [int(a["count"]) for a in layout]:
+    if declared is not None and not _same_sgprs(declared, [int(a["count"]) for a in layout]):
         raise UnsupportedInstruction(
             f"kernel {kernel.name}: RADV declared SGPR arguments of sizes {list(declared)}, gcnsim's model of "
             f"RADV's compute ABI expects {[a['kind'] for a in layout]}; the emulator cannot set this shader up "
             f"(docs/kernel-abi.md, RADV compute ABI)")
+
+
+def _same_sgprs(declared: list[int], modelled: list[int]) -> bool:
+    """The backend's argument list covers the same SGPRs with a boundary at every modelled argument's start (ACO in
+    Mesa 22.3 declares the 64-bit group-count pointer as two 1-SGPR arguments: [2, 1, 1, 1, ...] for [2, 1, 2, ...])."""
+    def starts(counts):
+        return {sum(counts[:i]) for i in range(len(counts))}
+    return sum(declared) == sum(modelled) and starts(modelled) <= starts(list(declared))
 
 
 def sgpr_layout(kernel) -> list[dict]:
