@@ -63,6 +63,7 @@ def measure_variants(variants: list[KernelVariant], launch_path: str, targets: l
     """One EffectMeasurement-shaped record per (variant, target): the compare view renders them as it renders
     an effect's variants (one pass: the kernel)."""
     from ..api import measure_kernel
+    from ..compile import source_language
     from ..launchfile import launch_defines, load_launch
     from ..pipeline.measurement import EffectMeasurement
     launch = load_launch(launch_path)
@@ -70,12 +71,13 @@ def measure_variants(variants: list[KernelVariant], launch_path: str, targets: l
     out, done = [], 0
     for variant in variants:
         # a GLSL file's one entry point is main() whatever the file is called (b.comp next to a.comp)
-        glsl = variant.source.suffix.lower() in (".comp", ".glsl")
+        glsl = source_language(variant.source, options.language) == "glsl"
         for target in targets:
             row = measure_kernel(variant.source, launch, target, kernel=options.kernel or ("main" if glsl else None),
                                  variant=variant.label, defines={**base, **variant.defines},
                                  include_dirs=list(options.include_dirs), compiler=options.compiler,
-                                 denormals=options.denormals)
+                                 denormals=options.denormals, language=options.language, strict=options.strict,
+                                 shifts=options.shifts)
             row = replace(row, pass_name=launch.kernel)      # one row per launch, whatever the file's kernel name
             out.append(EffectMeasurement(effect=row.effect, variant=variant.label, size=f"launch {launch_path}",
                                          target=row.target, passes=(row,), total_ms=row.time_ms,
