@@ -130,3 +130,25 @@ def test_glsl_gate_with_another_launch_says_the_setup_differs(run_cli, glsl_gate
     code, out, err = run_cli(["gate", "--baseline", baseline, "--config", config, "--summary", ""])
     assert code == 1 and "SETUP DIFFERS" in out and "grid global 128 local 64 -> global 256 local 64" in out
     assert "REGRESSION" not in out
+
+
+def test_hlsl_gate_takes_lang_and_register_shifts(run_cli, tmp_path):
+    """An engine's HLSL include (no .hlsl suffix) with custom register shifts gates like any kernel; a bad shift is
+    exit 2 naming the entry."""
+    launches = SHADERS_DIR / "launches"
+    (tmp_path / "probes.inc").write_text((SHADERS_DIR / "starter" / "sample_vs_load.hlsl").read_text())
+    (tmp_path / "probes.toml").write_text(
+        (launches / "hlsl_sample_vs_load_SampleProbes.toml").read_text().replace("binding = 128", "binding = 20")
+        .replace("binding = 144", "binding = 30").replace("binding = 208", "binding = 40")
+        .replace('path = "hlsl_probe_params.npy"', f'path = "{launches / "hlsl_probe_params.npy"}"'))
+    config = tmp_path / "GATE.toml"
+    config.write_text('targets = ["ps4"]\n[[kernel]]\nname = "probes"\nsource = "probes.inc"\nlaunch = "probes.toml"\n'
+                      'kernel = "SampleProbes"\nlang = "hlsl"\nshifts = { s = 20, u = [30, 0], b = 40 }\n')
+    baseline = tmp_path / "b.json"
+    code, _, err = run_cli(["gate", "--baseline", baseline, "--update", "--config", config])
+    assert code == 0, err
+    code, out, err = run_cli(["gate", "--baseline", baseline, "--config", config])
+    assert code == 0 and "gate PASSED" in out + err, err
+    config.write_text(config.read_text().replace("b = 40", 'b = "x"'))
+    code, _, err = run_cli(["gate", "--baseline", baseline, "--config", config])
+    assert code == 2 and "kernel[0]: shifts.b: give N or [N, SPACE]" in err

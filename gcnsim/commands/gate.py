@@ -92,7 +92,7 @@ def measure_gate_set(chosen, jobs: int | None):
         for target in entry.targets:
             rows.append(measure_kernel(entry.source, launch, target, label=entry.name, kernel=entry.kernel,
                                        defines=defines, include_dirs=list(entry.include_dirs),
-                                       compiler=entry.compiler))
+                                       compiler=entry.compiler, language=entry.language, shifts=entry.shifts))
     return rows
 
 

@@ -13,6 +13,8 @@ GATE.toml (paths relative to the file):
     include_dirs = ["shaders"]            # optional
     targets = ["ps4"]                     # optional
     compiler = "llvm"                     # optional, GLSL/HLSL: RADV's backend (default aco)
+    lang = "hlsl"                         # optional: the language when the suffix does not say (.inc, .h ...)
+    shifts = { u = [1000, 1], b = 208 }   # optional, HLSL: register shifts N [SPACE], as --shift-u 1000 1
     [[effect]]
     name = "fog"
     variant = "split"                     # optional, default "default"
@@ -39,6 +41,8 @@ class KernelEntry:
     include_dirs: tuple[str, ...] = ()
     targets: tuple[str, ...] = DEFAULT_TARGETS
     compiler: str = "aco"          # GLSL/HLSL: RADV's backend, aco or llvm (OpenCL C: clang, this is ignored)
+    language: str | None = None    # opencl | glsl | hlsl, overriding the suffix
+    shifts: tuple[tuple[str, ...], ...] = ()   # HLSL register shifts, as the --shift-* options give them
 
 
 @dataclass(frozen=True)
@@ -60,7 +64,8 @@ def default_gate_set(effects: list[str], targets: list[str] | None, size: str) -
     return GateSet((), tuple(EffectEntry(n, "default", tuple(targets or DEFAULT_TARGETS)) for n in effects), size)
 
 
-_KERNEL_KEYS = {"name", "source", "launch", "kernel", "defines", "include_dirs", "targets", "compiler"}
+_KERNEL_KEYS = {"name", "source", "launch", "kernel", "defines", "include_dirs", "targets", "compiler", "lang",
+                "shifts"}
 _EFFECT_KEYS = {"name", "variant", "targets"}
 
 
@@ -127,7 +132,34 @@ def _kernel(raw: Any, index: int, path: Path, base: Path, targets: tuple[str, ..
                        include_dirs=tuple(str(base / d) for d in _strings(raw.get("include_dirs", ["."]),
                                                                           f"{where}: include_dirs")),
                        targets=tuple(_strings(raw.get("targets", list(targets)), f"{where}: targets")),
-                       compiler=compiler)
+                       compiler=compiler, language=_language(raw, where), shifts=_shifts(raw, where))
+
+
+def _language(raw: dict, where: str) -> str | None:
+    from ..compile.options import LANGUAGES
+    lang = raw.get("lang")
+    if lang is not None and lang not in LANGUAGES:
+        raise BadInput(f"{where}: 'lang' must be one of {', '.join(LANGUAGES)}")
+    return lang
+
+
+def _shifts(raw: dict, where: str) -> tuple[tuple[str, ...], ...]:
+    """shifts = { u = [1000, 1], b = 208 } -> (("u", "1000", "1"), ("b", "208")), checked as --shift-* are."""
+    from ..compile.bindings import BindingShifts
+    table = raw.get("shifts", {})
+    if not isinstance(table, dict):
+        raise BadInput(f"{where}: 'shifts' must be a table such as {{ u = [1000, 1], b = 208 }}")
+    items = []
+    for cls, value in table.items():
+        values = value if isinstance(value, list) else [value]
+        if not values or not all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+            raise BadInput(f"{where}: shifts.{cls}: give N or [N, SPACE] (integers), as --shift-{cls} N [SPACE]")
+        items.append((str(cls), *(str(v) for v in values)))
+    try:
+        BindingShifts.parse(items)
+    except BadInput as err:
+        raise BadInput(f"{where}: shifts: {err}") from None
+    return tuple(items)
 
 
 def _effect(raw: Any, index: int, path: Path, targets: tuple[str, ...]) -> EffectEntry:

@@ -113,6 +113,8 @@ def measure_kernel(source, launch: Launch, target, *, label: str | None = None, 
     setup = {"grid": grid, "launch": launch_digest(launch)[:12], "target_config": target_digest(target),
              "defines": " ".join(f"{k}={v}" for k, v in sorted(dict(defines).items())),
              "compiler": str(options.get("compiler", "aco" if compiled.language != "opencl" else "llvm"))}
+    if options.get("shifts"):                   # HLSL register shifts decide the bindings (only when given)
+        setup["shifts"] = " ".join("-".join(map(str, s)) for s in options["shifts"])
     return _row(label or compiled.name, variant, compiled.name, target.name, compiled, occ, sim, setup)
 
 
