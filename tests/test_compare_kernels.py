@@ -99,3 +99,21 @@ def test_kernel_compare_bad_input(run_cli, taps):
     assert code == 2 and "no such source file" in err
     code, _, err = run_cli(["compare", "pom", "--targets", "ps4"])
     assert code == 2 and "--variants is required" in err
+
+
+@pytest.mark.toolchain
+def test_an_hlsl_include_with_register_shifts(run_cli, tmp_path):
+    """--lang and --shift-* reach the compile: the launch binds the shifted registers (before, compare compiled with
+    the default shifts and the launch check refused binding 20)."""
+    launches = SHADERS_DIR / "launches"
+    (tmp_path / "probes.inc").write_text((SHADERS_DIR / "starter" / "sample_vs_load.hlsl").read_text())
+    launch = tmp_path / "probes.toml"
+    launch.write_text((launches / "hlsl_sample_vs_load_SampleProbes.toml").read_text()
+                      .replace("binding = 128", "binding = 20").replace("binding = 144", "binding = 30")
+                      .replace("binding = 208", "binding = 40")
+                      .replace('path = "hlsl_probe_params.npy"', f'path = "{launches / "hlsl_probe_params.npy"}"'))
+    code, out, err = run_cli(["compare", tmp_path / "probes.inc", "--lang", "hlsl", "--launch", launch,
+                              "--shift-s", "20", "--shift-u", "30", "--shift-b", "40", "--variants",
+                              "-D A=1,-D A=2", "--targets", "ps4", "--json"])
+    assert code == 0, err
+    assert {row["variant"] for row in json.loads(out)} == {"-D A=1", "-D A=2"}
