@@ -141,3 +141,31 @@ def test_subgroup_operations_are_refused_by_the_check(run_cli, tmp_path):
     assert "emulating" not in err
     code, _, err = run_cli(["simulate", source, "--launch", launch, "--no-timing", "--json"])
     assert code == 0, err
+
+
+@pytest.mark.parametrize("compiler", ("aco", "llvm"))
+@pytest.mark.parametrize("target", TARGETS)
+def test_subgroup_reductions_over_64_lanes(target, compiler):
+    """subgroupAdd / subgroupInclusiveAdd: GFX8 code reduces with DPP (row_shr, row_bcast, mirrors: exit 2 'the DPP
+    form' before), RADV-LLVM's GFX6/7 code with ds_swizzle_b32 offset:swizzle(QUAD_PERM, ...) (an ISA parse error
+    before). Compared with numpy: lavapipe's subgroups are 8 lanes."""
+    launch = load_launch(RADV_TESTS / "subgroup_add.toml")
+    kernel = compile_source(RADV_TESTS / "subgroup_add.comp", target, compiler=compiler)[0]
+    out = emulate(kernel, launch, record=False).outputs
+    lanes = np.arange(256).reshape(4, 64)
+    assert np.array_equal(out["data"], np.repeat(lanes.sum(axis=1), 64).astype(np.float32))
+    assert np.array_equal(out["sums"], np.cumsum(lanes, axis=1).reshape(-1))
+    if target == "r9-nano":
+        assert "_dpp" in kernel.isa_text
+
+
+@pytest.mark.parametrize("compiler", ("aco", "llvm"))
+@pytest.mark.parametrize("target", TARGETS)
+def test_uniform_atomic_reduced_across_the_wave(target, compiler):
+    from gcnsim.lavapipe import run_launch
+    launch = load_launch(RADV_TESTS / "uniform_atomic.toml")
+    kernel = compile_source(RADV_TESTS / "uniform_atomic.comp", target, compiler=compiler)[0]
+    reference = run_launch(kernel, launch)
+    assert reference["hits"].tolist() == [2016 * (g + 1) for g in range(4)]
+    checks = compare_outputs(emulate(kernel, launch, record=False).outputs, reference, "lavapipe")
+    assert all(c.ok for c in checks), "; ".join(c.describe() for c in checks if not c.ok)

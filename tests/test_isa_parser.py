@@ -369,3 +369,14 @@ def test_objdump_disassembly_parses_like_the_assembly(mcpu, tmp_path):
     assert [i.address for i in a.instructions] == [i.address for i in b.instructions]
     relocated = {i.index for i in a.instructions if any(op.kind == "literal" and op.name for op in i.operands)}
     assert all(i.index in relocated for i in b.instructions if "table_size_bytes" in i.modifiers)
+
+
+def test_ds_swizzle_macro_offsets_match_the_encodings():
+    """RADV-LLVM prints offset:swizzle(...); the values are the ones its encodings carry (D8D480B1: 0x80B1 ...)."""
+    from gcnsim.isa.operands import OperandError, parse_modifier, swizzle_offset
+    assert parse_modifier("offset:swizzle(QUAD_PERM,1,0,3,2)") == ("offset", 0x80B1)
+    assert swizzle_offset("QUAD_PERM,2,3,0,1") == 0x804E and swizzle_offset("SWAP,4") == 0x101F
+    assert swizzle_offset("REVERSE,8") == 0x1C1F and swizzle_offset("BROADCAST,8,3") == 0x0078
+    assert swizzle_offset('BITMASK_PERM,"01pip"') == (0b00111 | 0b01000 << 5 | 0b00010 << 10)
+    with pytest.raises(OperandError):
+        swizzle_offset("QUAD_PERM,1,2")

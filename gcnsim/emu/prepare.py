@@ -10,6 +10,7 @@ from gcnsim.isa.optable import op_info
 
 from .compiled import Compiled, omod_of
 from .operands import SCRATCH_SYMBOLS, EmuSetupError, make_dst, make_src
+from .dpp import wrap_dpp
 from .sdwa import wrap_sdwa
 from .semantics import lookup
 
@@ -39,8 +40,6 @@ def prepare(program: Program, ins: Instruction, reloc) -> Compiled:
     if sem is None or info is None:
         raise unsupported(program, ins, f"opcode {opcode}")
     ci = Compiled(ins=ins, sem=sem, info=info)
-    if ins.opcode.endswith("_dpp"):
-        raise unsupported(program, ins, "the DPP form")
     mods = ins.modifiers
     ci.clamp = bool(mods.get("clamp"))
     ci.omod = omod_of(mods)
@@ -71,6 +70,11 @@ def prepare(program: Program, ins: Instruction, reloc) -> Compiled:
         ci.neg, ci.abs = (False,) * 8, (False,) * 8
     if ins.opcode.endswith("_sdwa"):
         wrap_sdwa(ci)
+    if ins.opcode.endswith("_dpp"):
+        try:
+            wrap_dpp(ci)
+        except ValueError as err:
+            raise unsupported(program, ins, f"this DPP form ({err})") from None
     return ci
 
 

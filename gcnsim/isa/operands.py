@@ -153,9 +153,38 @@ def parse_operand(tok: str, generation: str, *, allow_label: bool, imm_field: bo
     return op
 
 
+def swizzle_offset(text: str) -> int:
+    """ds_swizzle_b32's offset:swizzle(...) macro (LLVM's AMDGPUModifierSyntax) as the 16-bit pattern: QUAD_PERM
+    sets bit 15 and 2 bits per lane of the quad; the others are the bit-mask mode's and/or/xor masks of the lane
+    id within 32 (bits 4:0, 9:5, 14:10)."""
+    parts = [p.strip().strip('"') for p in text.split(",")]
+    mode, args = parts[0].upper(), parts[1:]
+    try:
+        if mode == "QUAD_PERM" and len(args) == 4:
+            return 0x8000 | sum((int(a, 0) & 3) << (2 * i) for i, a in enumerate(args))
+        if mode == "BITMASK_PERM" and len(args) == 1 and len(args[0]) == 5:
+            masks = [0, 0, 0]                                   # and, or, xor; the text's first char is bit 4
+            for bit, ch in zip(range(4, -1, -1), args[0].lower()):
+                and_, or_, xor = {"0": (0, 0, 0), "1": (0, 1, 0), "p": (1, 0, 0), "i": (1, 0, 1)}[ch]
+                masks = [masks[0] | and_ << bit, masks[1] | or_ << bit, masks[2] | xor << bit]
+            return masks[0] | masks[1] << 5 | masks[2] << 10
+        size = int(args[0], 0) if args else 0
+        if mode == "BROADCAST" and len(args) == 2:
+            return (0x1F & ~(size - 1)) | (int(args[1], 0) << 5)
+        if mode == "SWAP" and len(args) == 1:
+            return 0x1F | size << 10
+        if mode == "REVERSE" and len(args) == 1:
+            return 0x1F | (size - 1) << 10
+    except (ValueError, KeyError):
+        pass
+    raise OperandError(f"bad swizzle pattern swizzle({text})")
+
+
 def _modifier_value(value: str) -> object:
     if _INT.match(value):
         return int(value, 0)
+    if value.lower().startswith("swizzle(") and value.endswith(")"):
+        return swizzle_offset(value[len("swizzle("):-1])
     if value.startswith("[") and value.endswith("]"):
         items = [v.strip() for v in value[1:-1].split(",")]
         return tuple(int(v, 0) if _INT.match(v) else v for v in items)
