@@ -1,7 +1,11 @@
-"""Effect discovery: every module `effects/<name>.py` that defines `EFFECT` (an effects.base.Effect) is an effect.
-Adding an effect is adding one module; nothing here lists them."""
+"""Effect discovery: every module `effects/<name>.py` that defines `EFFECT` (an effects.base.Effect) at its top level
+is an effect; every other module (base, runner, scene helpers, ...) is framework. Adding an effect is adding one
+module, adding a helper is adding one module: nothing here lists either. Discovery reads each module's syntax tree
+(no import), so listing the effects stays cheap and a helper never needs registering."""
 from __future__ import annotations
 
+import ast
+import functools
 import importlib
 import pkgutil
 from pathlib import Path
@@ -10,26 +14,40 @@ from gcnsim.errors import BadInput, GcnsimError
 
 from .base import Effect
 
-# Framework modules in this package that are not effects.
-_NOT_EFFECTS = {"base", "esram", "gi_bake", "images", "lessons", "registry", "runner", "scene", "ssr_reference",
-                "ssr_scene"}
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
 
-def effect_names() -> list[str]:
-    """Names of the candidate effect modules, sorted."""
-    names = (m.name for m in pkgutil.iter_modules([str(_PACKAGE_DIR)]))
-    return sorted(n for n in names if n not in _NOT_EFFECTS and not n.startswith("_"))
+def defines_effect(path: Path) -> bool:
+    """True when the module at `path` assigns `EFFECT` at its top level (`EFFECT = ...` or `EFFECT: T = ...`)."""
+    return _defines_effect(path, path.stat().st_mtime_ns)
 
 
-def _load(name: str) -> Effect | None:
+@functools.lru_cache(maxsize=None)
+def _defines_effect(path: Path, mtime_ns: int) -> bool:
+    try:
+        tree = ast.parse(path.read_bytes(), filename=str(path))
+    except SyntaxError:
+        return True        # a broken effect module must fail loudly when loaded, not vanish from the list
+    for node in tree.body:
+        targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(
+            node, ast.AnnAssign) else []
+        if any(isinstance(t, ast.Name) and t.id == "EFFECT" for t in targets):
+            return True
+    return False
+
+
+def effect_names(package_dir: Path = _PACKAGE_DIR) -> list[str]:
+    """Names of the modules in `package_dir` that define EFFECT, sorted."""
+    names = (m.name for m in pkgutil.iter_modules([str(package_dir)]) if not m.ispkg)
+    return sorted(n for n in names if not n.startswith("_") and defines_effect(package_dir / f"{n}.py"))
+
+
+def _load(name: str) -> Effect:
     try:
         module = importlib.import_module(f"effects.{name}")
     except Exception as err:  # a broken effect module is an internal error naming the module, not a traceback
         raise GcnsimError(f"effects/{name}.py failed to import: {type(err).__name__}: {err}") from err
     effect = getattr(module, "EFFECT", None)
-    if effect is None:
-        return None
     if not isinstance(effect, Effect) or effect.name != name:
         raise GcnsimError(f"effects/{name}.py: EFFECT must be an effects.base.Effect named '{name}'")
     return effect
@@ -37,22 +55,15 @@ def _load(name: str) -> Effect | None:
 
 def get_effect(name: str) -> Effect:
     """The effect called `name` (its module effects/<name>.py); unknown names -> BadInput listing the valid ones."""
-    if name not in effect_names():
-        raise BadInput(f"unknown effect '{name}'; effects: {', '.join(n for n in _listable()) or 'none'}")
-    effect = _load(name)
-    if effect is None:
-        raise BadInput(f"unknown effect '{name}' (effects/{name}.py defines no EFFECT); effects: "
-                       f"{', '.join(_listable())}")
-    return effect
-
-
-def _listable() -> list[str]:
-    return [n for n in effect_names() if (_PACKAGE_DIR / f"{n}.py").is_file()]
+    names = effect_names()
+    if name not in names:
+        raise BadInput(f"unknown effect '{name}'; effects: {', '.join(names) or 'none'}")
+    return _load(name)
 
 
 def list_effects() -> list[Effect]:
     """Every effect, sorted by name."""
-    return [e for e in (_load(n) for n in effect_names()) if e is not None]
+    return [_load(n) for n in effect_names()]
 
 
 def split_pass_ref(ref: str) -> tuple[str, str | None]:

@@ -118,7 +118,7 @@ def test_registry_discovers_modules():
         get_effect("nosuch")
     assert split_pass_ref("fog:apply") == ("fog", "apply") and split_pass_ref("fog") == ("fog", None)
     assert all(isinstance(e, Effect) for e in list_effects())
-    # every listed name is an effect (the review and the default gate run each): helpers go in _NOT_EFFECTS
+    # every listed name is an effect (the review and the default gate run each; discovery: tests/test_effects_registry.py)
     assert [e.name for e in list_effects()] == names
 
 
