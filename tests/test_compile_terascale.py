@@ -111,3 +111,14 @@ def test_compile_json_on_hd5870_is_honest():
     text = subprocess.run([GCNSIM, "compile", str(STARTER / "vgpr_pressure.cl"), "--target", "hd5870"],
                           capture_output=True, text=True)
     assert text.returncode == 2 and "1 of 10 kernels do not compile" in text.stderr and "Traceback" not in text.stderr
+
+
+def test_mad_packing_is_read_from_the_listing():
+    from gcnsim.compile.vliw_listing import opcode_count
+    per_bundle = {}
+    for width in (1, 2):
+        (k,) = compile_source(SHADERS_DIR / "microbench" / "vliw_mad.cl", "hd5870", defines={"W": width, "MADS": 64})
+        mads = opcode_count(k.isa_text, "MULADD")
+        assert mads >= 64 * width - 1
+        per_bundle[width] = mads / k.statistics["bundles"]
+    assert 0.9 <= per_bundle[1] <= 1.0 and 1.5 <= per_bundle[2] <= 2.0     # one chain per slot, two side by side

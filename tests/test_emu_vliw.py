@@ -150,3 +150,16 @@ def test_runaway_loop_is_a_kernel_failure():
     (kernel,) = compile_source(SHADERS_DIR / "launches" / "spin.cl", "hd5870")
     with pytest.raises(VliwRunaway, match="LOOP_START_DX10"):
         emulate(kernel, launch, max_bundles=20000)
+
+
+def test_unknown_listing_is_bad_input_naming_kernel_and_line():
+    from gcnsim.errors import BadInput
+    with pytest.raises(BadInput, match=r"kernel k: ALU opcode FROB_INT \(FROB_INT"):
+        program = parse_program("\tALU 0, @2, KC0[], KC1[]\n\tCF_END\n\tALU clause starting at 2:\n"
+                                "\t  FROB_INT * T0.X, T1.X,\n", "k")
+        st = _state()
+        ctx = _Ctx()
+        ctx.unsupported = lambda what: BadInput(f"kernel k: {what}")
+        run_alu_clause(st, ctx, program.cf[0], program.alu_clauses[2])
+    with pytest.raises(BadInput, match="kernel k: r600 listing line 'WAIT_ACK 3'"):
+        parse_program("\tWAIT_ACK 3\n", "k")

@@ -18,7 +18,9 @@ def effect_rows() -> list[dict]:
 def run(args) -> int:
     rows = effect_rows()
     if args.json:
-        print(dumps(envelope({"effects": rows})))
+        from effects.vliw_coverage import stored
+        # TeraScale coverage (kernel x compiles x emulates), as scripts/vliw_coverage.py last generated it
+        print(dumps(envelope({"effects": rows, "vliw_coverage": stored()})))
         return 0
     for row in rows:
         print(f"{row['effect']}: {row['description']}")

@@ -45,3 +45,15 @@ def listing_statistics(isa_text: str) -> dict[str, float]:
     bundles += open_bundle and in_alu
     return {"alu_clauses": float(alu), "fetch_clauses": float(fetch), "bundles": float(bundles),
             "alu_slots_filled": float(slots), "slots_per_bundle": round(slots / bundles, 3) if bundles else 0.0}
+
+
+def opcode_count(isa_text: str, prefix: str) -> int:
+    """ALU operations of the listing whose mnemonic starts with `prefix` (e.g. "MULADD": MULADD and MULADD_IEEE)."""
+    count, in_alu = 0, False
+    for line in isa_text.splitlines():
+        if _ALU_HEAD.match(line) or _FETCH_HEAD.match(line) or not line.startswith(("\t  ", "  ")):
+            in_alu = bool(_ALU_HEAD.match(line))
+            continue
+        op = _OPERATION.match(line)
+        count += bool(in_alu and op and op.group(1).startswith(prefix))
+    return count
