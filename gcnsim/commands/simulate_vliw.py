@@ -78,7 +78,9 @@ def _effect(args, target) -> dict:
 def dispatch_vliw(kernel, launch, args, reference, **tolerance) -> dict:
     from gcnsim.emu.check import compare_outputs, unorm_image_names
     from gcnsim.emu_vliw import emulate
-    run = emulate(kernel, launch, max_bundles=args.max_instructions)
+    from .progress import counter
+    run = emulate(kernel, launch, max_bundles=args.max_instructions,
+                  progress=counter(f"emulating {kernel.name} on Evergreen (work-groups)"))
     totals = run.streams.totals()
     entry = {"kernel": kernel.name, "generation": "terascale", "mcpu": kernel.mcpu,
              "global": list(launch.global_size), "local": list(launch.local_size), "waves": totals["waves"],

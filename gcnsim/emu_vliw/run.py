@@ -185,8 +185,9 @@ def _surface(arg: ImageArg) -> _Image:
     return _Image(raw=raw, resource=res, arg=arg)
 
 
-def emulate(kernel, launch: Launch, *, max_bundles: int | None = None) -> VliwRun:
-    """Run `launch` of the TeraScale `kernel` (a CompiledKernel from gcnsim.compile.terascale)."""
+def emulate(kernel, launch: Launch, *, max_bundles: int | None = None, progress=None) -> VliwRun:
+    """Run `launch` of the TeraScale `kernel` (a CompiledKernel from gcnsim.compile.terascale); `progress`, a
+    callback(done, total) over work-groups."""
     launch.check_grid(f"kernel {kernel.name} (Evergreen emulator)")
     from gcnsim.targets import load_target
     limit = load_target(kernel.target).cu.max_workgroup_size
@@ -209,6 +210,8 @@ def emulate(kernel, launch: Launch, *, max_bundles: int | None = None) -> VliwRu
         st = _block(ids, groups, local, waves_per_group, registers, dispatch.lds_bytes)
         ctx.wave_base, ctx.block_bundles, ctx.loop_pc = first * waves_per_group, 0, None
         run_block(st, ctx, program)
+        if progress is not None:
+            progress(int(ids[-1]) + 1, total_groups)
     waves = total_groups * waves_per_group
     wave_groups = np.repeat(np.arange(total_groups), waves_per_group)
     streams = assemble(ctx.clauses, ctx.records, waves, wave_groups)
