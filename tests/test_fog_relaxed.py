@@ -88,6 +88,19 @@ def test_relaxed_fog_isa_on_bonaire():
 
 
 @pytest.mark.toolchain
+def test_half4_buffers_move_as_one_8_byte_access():
+    """libclc's vload_half4/vstore_half4 alone are four buffer_load_ushort/buffer_store_short on bonaire; the
+    console header's LOAD_HALF4/STORE_HALF4 move a texel's 8 bytes as one dwordx2 (same converted values)."""
+    kernels = _compiled("default")
+    for name in ("accumulate", "apply"):
+        kernel = kernels[name]
+        assert _count(kernel, "buffer_load_ushort") == 0 and _count(kernel, "buffer_store_short") == 0, name
+        assert _count(kernel, "buffer_load_dwordx2") >= 1 and _count(kernel, "buffer_store_dwordx2") == 1, name
+        assert _count(kernel, "v_cvt_f32_f16") == 4, name
+        assert _count(kernel, "v_cvt_f16_f32") == 4, name
+
+
+@pytest.mark.toolchain
 def test_ieee_build_is_the_same_source_with_ieee_math():
     relaxed, ieee = fog.EFFECT.plan("default", "small"), fog.EFFECT.plan("ieee", "small")
     assert [(p.source, p.kernel, dict(p.defines)) for p in relaxed.passes] == \

@@ -50,11 +50,27 @@
 #define AT(base, index) \
     (*(__typeof__(base))((__global const char *)(base) + (uint)(index) * (uint)sizeof(*(base))))
 /* 16-bit float buffers (storage only: GFX7 has no 16-bit ALU): element `index` of a half4 buffer through a 32-bit
- * offset; loads convert to f32, stores round to the nearest even f16 (vload_half4 / vstore_half4). */
+ * offset; loads convert to f32, stores round to the nearest even f16 (vload_half4 / vstore_half4).
+ * A half4 is one 8-byte access: libclc's vload_half4 (and vloada_half4, which promises 8-byte alignment) reads the
+ * four halves as four `load half, align 2`, which LLVM cannot merge on GFX7 (no sub-dword access wider than its
+ * alignment): four buffer_load_ushort, where an HLSL typed buffer load is one buffer_load_format_xyzw. So the
+ * texel's 8 bytes move as one uint2 (buffer_load_dwordx2 / buffer_store_dwordx2) and vload_half4 / vstore_half4
+ * convert a private copy, which LLVM folds into v_cvt_f32_f16 / v_cvt_f16_f32 with a shift per high half (the
+ * same values: the conversion is still OpenCL's). Buffers of half4 are 8-byte aligned (every allocation is). */
+inline float4 cm_load_half4(__global const half *buf, uint index) {
+    uint2 bits = AT((__global const uint2 *)buf, index);
+    uint texel[2] = {bits.x, bits.y};
+    return vload_half4(0, (__private const half *)texel);
+}
+inline void cm_store_half4(__global half *buf, uint index, float4 v) {
+    uint texel[2];
+    vstore_half4(v, 0, (__private half *)texel);
+    AT((__global uint2 *)buf, index) = (uint2)(texel[0], texel[1]);
+}
 #define LOAD_HALF(buf, index) vload_half(0, &AT(buf, index))
 #define STORE_HALF(buf, index, v) vstore_half(v, 0, &AT(buf, index))
-#define LOAD_HALF4(buf, index) vload_half4(0, &AT(buf, 4u * (uint)(index)))
-#define STORE_HALF4(buf, index, v) vstore_half4(v, 0, &AT(buf, 4u * (uint)(index)))
+#define LOAD_HALF4(buf, index) cm_load_half4(buf, (uint)(index))
+#define STORE_HALF4(buf, index, v) cm_store_half4(buf, (uint)(index), v)
 #define GLOBAL_ID(d) ((int)((uint)get_group_id(d) * (uint)get_local_size(d) + (uint)get_local_id(d)))
 #define AT_CONST(base, index) \
     (*(__typeof__(base))((__constant char *)(base) + (uint)(index) * (uint)sizeof(*(base))))
