@@ -15,6 +15,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from gcnsim.isa.image_formats import IMAGE_FORMATS, quantise
+
 from . import esram
 from .ssr_reference import (BLOCK, COARSE, F32, REFL_MIN, STEP_PX, TILE, SsrCamera, blur, camera_for,  # noqa: F401
                             composite, hiz_atlas_shape, hiz_cell_count, hiz_pyramid, mask_pass, raymarch_pass,
@@ -55,8 +57,10 @@ MASK_TOL = Tolerance(max_abs=0.0, max_bad_fraction=0.002)          # tile flags:
 MARCH_TOL = Tolerance(max_abs=1e-4, max_rel=1e-3, max_bad_fraction=0.002)   # + 1 half ulp of the RGBA16F store
 BLUR_TOL = Tolerance(max_abs=2e-5, max_rel=1e-3, max_bad_fraction=0.0)   # exp() a few ulps; 1 half ulp
 EXACT_TOL = Tolerance(max_abs=1e-6, max_rel=1e-6)
-# RGBA16F outputs: f32 results a few ulps apart can round to neighbouring halves (1 half ulp = 2^-10 relative)
-HALF_TOL = Tolerance(max_abs=1e-6, max_rel=1e-3)
+# R11G11B10F (the lit colour target: colour only, alpha is 1): 6 and 5 mantissa bits, so f32 results an ulp apart
+# can round to neighbouring values one 10-bit ulp (2^-5 relative) apart
+R11G11B10F_TOL = Tolerance(max_abs=1e-6, max_rel=2.0 ** -5)
+R11G11B10F = IMAGE_FORMATS["r11g11b10f"]
 
 
 def camera(size: str) -> SsrCamera:
@@ -217,10 +221,11 @@ def _upsample_pass(ctx: _Ctx) -> PassSpec:
     return PassSpec(
         name="upsample", source=SOURCE, kernel="ssr_upsample", global_size=full_groups, local_size=(8, 8),
         args=(Buffer("half_refl", "blurred"), Image("half_colour", "colour_half", "rgba16f"),
-              Image("full_colour", "colour_full", "rgba16f"), Buffer("out", "final", read_only=False))
+              Image("full_colour", "colour_full", "rgba16f"),
+              Image("out", "final", "r11g11b10f", access="write_only"))
         + ctx.cam_args,
-        outputs=(Output("final", (lay["fh"], lay["fw"], 4), "float16"),), defines=ctx.defines, tolerance=HALF_TOL,
-        reference=lambda r: {"final": _f16(_upsample_ref(_f32(r)))},
+        outputs=(Output("final", (lay["fh"], lay["fw"], 3)),), defines=ctx.defines, tolerance=R11G11B10F_TOL,
+        reference=lambda r: {"final": quantise(R11G11B10F, _upsample_ref(_f32(r))[..., :3])},
         description="bilinear from half res, taps with mismatched reflectivity rejected, blended over the scene")
 
 

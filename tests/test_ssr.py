@@ -8,6 +8,7 @@ import pytest
 import effects.runner as runner
 from effects import ssr
 from gcnsim.errors import BadInput
+from gcnsim.isa.image_formats import IMAGE_FORMATS, quantise
 
 
 @pytest.fixture(scope="module")
@@ -118,8 +119,9 @@ def test_relaxed_equals_ieee_and_the_composite_is_in_the_upsample(runs):
     changed = np.any(np.abs(relaxed.resources["final"] - ieee.resources["final"]) > 1e-4, axis=-1)
     assert changed.mean() < 0.002
     final, scene = relaxed.resources["final"], relaxed.resources["colour_full"]
-    assert "refl_full" not in relaxed.resources and final.shape == scene.shape
-    reflected = np.any(np.abs(final[..., :3] - scene[..., :3]) > 1e-6, axis=-1)
+    assert "refl_full" not in relaxed.resources and final.shape == scene.shape[:2] + (3,)   # R11G11B10F colour
+    scene_rgb = quantise(IMAGE_FORMATS["r11g11b10f"], scene[..., :3].astype(np.float32))
+    reflected = np.any(np.abs(final - scene_rgb) > 1e-6, axis=-1)
     assert 0.02 < reflected.mean() < 0.6
 
 

@@ -408,7 +408,7 @@ void ssr_blur(__global const half *src, __global half *dst, read_only image2d_t 
 
 __kernel __attribute__((reqd_work_group_size(8, 8, 1)))
 void ssr_upsample(__global const half *half_refl, read_only image2d_t half_colour,
-                  read_only image2d_t full_colour, __global half *out, CAM_PARAMS)
+                  read_only image2d_t full_colour, write_only image2d_t out, CAM_PARAMS)
 {
     CAM_UNPACK;
     int x = GLOBAL_ID(0), y = GLOBAL_ID(1);
@@ -432,5 +432,5 @@ void ssr_upsample(__global const half *half_refl, read_only image2d_t half_colou
     }
     float4 r = (c.w >= REFL_MIN && wsum > 0.0f) ? CM_DIV(sum, wsum) : (float4)(0.0f);
     float k = c.w * clamp(r.w, 0.0f, 1.0f);
-    STORE_HALF4(out, y * fw + x, (float4)(c.xyz * (1.0f - k) + r.xyz * k, 1.0f));
+    write_imagef(out, (int2)(x, y), (float4)(c.xyz * (1.0f - k) + r.xyz * k, 1.0f));  // R11G11B10F: colour only
 }
