@@ -4,7 +4,7 @@ from eye height, as one per-pixel compute pass (shaders/pom/pom.cl). Variants ch
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -25,12 +25,15 @@ VARIANTS = {
     "loop": "one height read per loop iteration",
     "unroll4": "manual x4 unroll: 4 reads in flight, hits checked in reverse order (closest wins)",
     "unroll-full": "all 24 guarded steps unrolled (no loop)",
+    "relaxed": "built as a console HLSL compiler builds: -cl-fast-relaxed-math, native log2/rcp/rsqrt/divide (default)",
+    "ieee": "the same source built with OpenCL's correctly rounded math",
 }
 VARIANTS.update(esram.VARIANTS)
 DEFINES = {"loop": "POM_LOOP", "unroll4": "POM_UNROLL4", "unroll-full": "POM_UNROLL_FULL"}
 # Xbox One ESRAM candidates in priority order (effects/esram.py): the output targets, then the height field.
 ESRAM_CANDIDATES = ("texcoords", "shaded", "height_atlas")
 GUARD_STEPS = 24
+R16_MAX = 65535.0             # R16 unorm: value / 65535
 PIXEL_GROUP = (8, 8)  # one wave64, like a pixel shader's 8x8 tile of quads
 
 CAMERA = look_camera((0.0, 1.7, 0.0), (0.0, 0.0, 5.0))
@@ -141,8 +144,15 @@ def _scene(size: str) -> dict[str, np.ndarray]:
         spec = SIZES[size]
         atlas, mips = mip_atlas(brick_heights(spec.height_texels))
         uv_grad, view_ts = floor_interpolants(*spec.screen)
-        return {"height_atlas": atlas, "mips": mips, "uv_grad": uv_grad, "view_ts": view_ts}
+        # surface formats (docs/effects.md "Parallax occlusion mapping"): the height atlas is an R16 (unorm) image
+        return {"height_atlas": np.rint(np.clip(atlas, 0, 1) * R16_MAX).astype(np.uint16), "mips": mips,
+                "uv_grad": uv_grad, "view_ts": view_ts}
     return disk_cached("pom", size, build, __file__)
+
+
+def heights_of(r) -> np.ndarray:
+    """The R16 height atlas as read_imagef returns it (value / 65535), float64."""
+    return r["height_atlas"].astype(np.float64) / R16_MAX
 
 
 def _build(choices: frozenset[str], size: str) -> EffectPlan:
@@ -156,12 +166,13 @@ def _build(choices: frozenset[str], size: str) -> EffectPlan:
     # few pixels (an edge of a brick); everywhere else PoCL and numpy agree to float precision.
     pom = PassSpec(
         "pom", "pom/pom.cl", "pom", (width, height), PIXEL_GROUP,
-        (Image("heights", "height_atlas"), Buffer("mips", "mips"), Buffer("uv_grad", "uv_grad"),
+        (Image("heights", "height_atlas", "r16"), Buffer("mips", "mips"), Buffer("uv_grad", "uv_grad"),
          Buffer("view_ts", "view_ts"), Buffer("texcoords", "texcoords"), Buffer("shaded", "shaded")) + vectors,
-        (Output("texcoords", (height, width, 2)), Output("shaded", (height, width, 4))),
-        lambda r: reference(r, levels), Tolerance(max_abs=1e-3, max_rel=1e-4, max_bad_fraction=0.01),
+        (Output("texcoords", (height, width, 2)), Output("shaded", (height, width, 4), "float16")),
+        lambda r: reference(r, levels), Tolerance(max_abs=1e-3, max_rel=1e-3, max_bad_fraction=0.01),
         defines={DEFINES[schedule]: None},
         description="linear search (24-step guard, mip once, distance fade), refinement, shading")
+    pom = replace(pom, math="ieee" if "ieee" in choices else "relaxed")
     return esram.planned(EffectPlan("pom", "", size, dict(scene), (pom,)), choices, ESRAM_CANDIDATES)
 
 
@@ -173,7 +184,7 @@ def _height(atlas: np.ndarray, mip: np.ndarray, uv: np.ndarray) -> np.ndarray:
 
 
 def reference(r, levels: int) -> dict[str, np.ndarray]:
-    atlas = r["height_atlas"].astype(np.float64)
+    atlas = heights_of(r)
     g, v = r["uv_grad"].astype(np.float64), r["view_ts"].astype(np.float64)
     f32 = lambda x: float(np.float32(x))  # noqa: E731
     scale, fade_start, fade_end = f32(PARAMS.height_scale_uv), f32(PARAMS.fade_start_m), f32(PARAMS.fade_end_m)
@@ -193,7 +204,8 @@ def reference(r, levels: int) -> dict[str, np.ndarray]:
     uv = uv0 + steps[..., None] * duv
     shaded = _shade(atlas, mip, uv, steps * dt)
     valid = (v[..., 3] >= 0)[..., None]
-    return {"texcoords": np.where(valid, uv, 0.0), "shaded": np.where(valid, shaded, 0.0)}
+    # shaded is an RGBA16F target: the float result rounded to half, as STORE_HALF4 rounds it
+    return {"texcoords": np.where(valid, uv, 0.0), "shaded": np.where(valid, shaded, 0.0).astype(np.float16)}
 
 
 def _search(atlas, mip, uv0, duv, dt, n, fade):
@@ -243,7 +255,7 @@ def _images(plan: EffectPlan, r) -> list[ImageSpec]:
     shift = np.where(valid, np.linalg.norm(uv - uv0, axis=2), np.nan)
     shaded = np.where(valid[..., None], r["shaded"][..., :3], (0.55, 0.65, 0.85))
     levels = r["mips"].shape[0]
-    flat = _shade(r["height_atlas"].astype(np.float64), r["mips"].astype(np.float64)[np.zeros(valid.shape, int)],
+    flat = _shade(heights_of(r), r["mips"].astype(np.float64)[np.zeros(valid.shape, int)],
                   uv0.astype(np.float64), np.zeros(valid.shape))[..., :3]
     return [
         ImageSpec("pom_texcoords.png", f"POM displaced texture coordinates ({plan.variant})",
@@ -257,4 +269,4 @@ def _images(plan: EffectPlan, r) -> list[ImageSpec]:
 
 EFFECT = Effect(name="pom", description="parallax occlusion mapping: brute-force linear search in a height field",
                 passes=("pom",), variants=VARIANTS, build=_build, images=_images,
-                exclusive=(("loop", "unroll4", "unroll-full"), esram.EXCLUSIVE))
+                exclusive=(("loop", "unroll4", "unroll-full"), ("relaxed", "ieee"), esram.EXCLUSIVE))

@@ -71,6 +71,7 @@ def test_reference_search_guard_and_closest_hit():
     atlas, mips = pom.mip_atlas(np.full((8, 8), 0.5, np.float32))
     view = np.array([[[0.3, 0.2, 0.93, 2.0], [0.6, 0.0, 0.2, 3.0], [0.0, 0.0, 1.0, -1.0]]], np.float32)
     grad = np.array([[[0.1, 0.2, 1e-3, 1e-3]] * 3], np.float32)
+    atlas = np.rint(atlas * pom.R16_MAX).astype(np.uint16)          # the R16 (unorm) height atlas
     out = pom.reference({"height_atlas": atlas, "mips": mips, "uv_grad": grad, "view_ts": view}, len(mips))
-    np.testing.assert_allclose(out["shaded"][0, :2, 3], 0.5, atol=1e-6)
+    np.testing.assert_allclose(out["shaded"][0, :2, 3], 1.0 - 32768 / pom.R16_MAX, atol=1e-3)   # RGBA16F
     assert np.all(out["texcoords"][0, 2] == 0.0)  # no surface
