@@ -13,6 +13,7 @@ Slots are fixed (drop i owns splash slots 6i..6i+5), so there are no atomics and
 from __future__ import annotations
 
 import functools
+from dataclasses import replace
 
 import numpy as np
 
@@ -38,9 +39,11 @@ VARIANTS = {
     "default": "expansion without culling (every live particle gets a quad)",
     "nocull": "expansion without frustum culling (same as default)",
     "cull": "cluster then particle frustum culling in the expansion (the talk doubled GS speed with it)",
+    "relaxed": "built as a console HLSL compiler builds: -cl-fast-relaxed-math, native sqrt/divide (default)",
+    "ieee": "the same source built with OpenCL's correctly rounded math",
 }
 VARIANTS.update(esram.VARIANTS)
-EXCLUSIVE = (("cull", "nocull"), esram.EXCLUSIVE)
+EXCLUSIVE = (("cull", "nocull"), ("relaxed", "ieee"), esram.EXCLUSIVE)
 PASS_NAMES = ("spawn", "update", "expand")
 EXACT = Tolerance(max_abs=1e-5, max_rel=1e-5)   # plain float32 arithmetic, no contraction: bit-equal in practice
 UPDATE_TOL = Tolerance(max_abs=1e-5, max_rel=1e-5, max_bad_fraction=0.001)  # a depth test may flip on rounding
@@ -323,7 +326,8 @@ def build(choices: frozenset[str], size: str) -> EffectPlan:
     passes = []
     for frame in range(SIZES[size]["frames"]):
         passes.extend(_frame_passes(size, frame, cull))
-    plan = EffectPlan("rain", "", size, scene(size), tuple(passes))
+    math = "ieee" if "ieee" in choices else "relaxed"
+    plan = EffectPlan("rain", "", size, scene(size), tuple(replace(p, math=math) for p in passes))
     return esram.planned(plan, choices, _esram_candidates(plan))
 
 

@@ -83,7 +83,8 @@ def test_state_is_carried_and_deterministic(runs):
 def test_kernels_compile_for_gcn_with_image_loads():
     from gcnsim.compile import compile_source
     from gcnsim.paths import SHADERS_DIR
-    kernels = {k.name: k for k in compile_source(SHADERS_DIR / rain.SOURCE, "ps4", defines={"CULL": 1})}
+    kernels = {k.name: k for k in compile_source(SHADERS_DIR / rain.SOURCE, "ps4", defines={"CULL": 1},
+                                                        include_dirs=[SHADERS_DIR], fast_math=True)}
     assert set(kernels) == {"rain_spawn", "rain_update", "rain_expand"}
     assert "image_load" in kernels["rain_update"].isa_text            # depth buffer and rain map are images
     assert all(k.scratch_bytes == 0 for k in kernels.values())

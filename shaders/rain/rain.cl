@@ -6,6 +6,7 @@
 // Compile-time switches (effects/rain.py): CULL 1 = frustum culling in the expansion (cluster, then particle);
 // PER_CLUSTER drops per cluster (a multiple of 64, so one work-group never straddles two clusters).
 #pragma OPENCL FP_CONTRACT OFF
+#include "common/console_math.h"   // relaxed math (native_*) and 32-bit buffer offsets, as HLSL compiles
 
 #ifndef CULL
 #define CULL 0
@@ -71,10 +72,10 @@ __kernel __attribute__((reqd_work_group_size(64, 1, 1)))
 void rain_spawn(__global float4 *pos, __global float4 *vel, __global const float4 *randoms, int random_count,
                 read_only image2d_t rain_map, float2 camera_cell, float4 wind, float rate, int frame)
 {
-    int i = get_global_id(0);
-    if (pos[i].w > 0.0f)
+    int i = GLOBAL_ID(0);
+    if (AT(pos, i).w > 0.0f)
         return;
-    float4 r = randoms[(i * 7 + frame * 131) % random_count];
+    float4 r = AT(randoms, (i * 7 + frame * 131) % random_count);
     if (r.w >= rate)
         return;
     float2 origin = region_origin(camera_cell), corner = cluster_origin(i / PER_CLUSTER, camera_cell);
@@ -85,8 +86,8 @@ void rain_spawn(__global float4 *pos, __global float4 *vel, __global const float
     float map_z = fmin(z, origin.y + 3.0f * CLUSTER_M - MAP_TEXEL_M);
     if (occluder_height(rain_map, origin, map_x, map_z) >= y)
         return;
-    pos[i] = (float4)(x, y, z, 1.0f);
-    vel[i] = (float4)(wind.x, -6.0f - 2.0f * r.z, wind.z, 0.8f + 0.4f * r.x);
+    AT(pos, i) = (float4)(x, y, z, 1.0f);
+    AT(vel, i) = (float4)(wind.x, -6.0f - 2.0f * r.z, wind.z, 0.8f + 0.4f * r.x);
 }
 
 // Keep a drop within half the region (24 m) of the centre of the cell its slot group owns, toroidally: when the
@@ -112,35 +113,35 @@ void rain_update(__global float4 *pos, __global float4 *vel, __global float4 *sp
                  __global const float4 *randoms, int random_count, read_only image2d_t rain_map,
                  read_only image2d_t depth, float2 camera_cell, float4 wind, float dt, int frame, CAMERA_PARAMS)
 {
-    int i = get_global_id(0);
+    int i = GLOBAL_ID(0);
     for (int k = 0; k < SPLASHES; ++k) {
         int j = i * SPLASHES + k;
-        float4 sp = spos[j];
+        float4 sp = AT(spos, j);
         if (sp.w <= 0.0f)
             continue;
-        float4 sv = svel[j];
+        float4 sv = AT(svel, j);
         sv.y = sv.y - 9.81f * dt;
         sp.xyz = sp.xyz + sv.xyz * dt;
         sp.w = sp.w - dt;
-        spos[j] = sp.w > 0.0f ? sp : (float4)(0.0f);
-        svel[j] = sv;
+        AT(spos, j) = sp.w > 0.0f ? sp : (float4)(0.0f);
+        AT(svel, j) = sv;
     }
-    float4 p = pos[i], v = vel[i];
+    float4 p = AT(pos, i), v = AT(vel, i);
     if (p.w <= 0.0f)
         return;
-    float drag = DRAG / v.w;
+    float drag = CM_DIV(DRAG, v.w);
     v.x = v.x + (wind.x - v.x) * drag * dt;
     v.y = v.y + ((wind.y - v.y) * drag - 9.81f) * dt;
     v.z = v.z + (wind.z - v.z) * drag * dt;
     float2 origin = region_origin(camera_cell);
     p.xyz = wrap_to_cluster(p.xyz + v.xyz * dt, cluster_origin(i / PER_CLUSTER, camera_cell));
-    vel[i] = v;
+    AT(vel, i) = v;
     float3 c = to_view(p.xyz, CAMERA_ARGS);
     int hit = 0;
     float scene_z = 0.0f;
     if (c.z > tan.z) {
-        float sx = (c.x / (c.z * tan.x) * 0.5f + 0.5f) * (float)screen.x;
-        float sy = (0.5f - c.y / (c.z * tan.y) * 0.5f) * (float)screen.y;
+        float sx = (CM_DIV(c.x, c.z * tan.x) * 0.5f + 0.5f) * (float)screen.x;
+        float sy = (0.5f - CM_DIV(c.y, c.z * tan.y) * 0.5f) * (float)screen.y;
         if (sx >= 0.0f && sy >= 0.0f && sx < (float)screen.x && sy < (float)screen.y) {
             scene_z = read_imagef(depth, (int2)((int)sx, (int)sy)).x;
             hit = c.z > scene_z && c.z - scene_z < THICKNESS_M;
@@ -148,13 +149,13 @@ void rain_update(__global float4 *pos, __global float4 *vel, __global float4 *sp
     }
     if (!hit) {
         // not visible or not touching the visible surface: occluders of the rain map stop it without a splash
-        pos[i] = p.y < occluder_height(rain_map, origin, p.x, p.z) ? (float4)(0.0f) : p;
+        AT(pos, i) = p.y < occluder_height(rain_map, origin, p.x, p.z) ? (float4)(0.0f) : p;
         return;
     }
     // Splash at the visible surface point behind the drop: pull the drop along its view ray to the depth.
-    float3 at = eye.xyz + (p.xyz - eye.xyz) * (scene_z / c.z);
-    float4 r = randoms[(i * 13 + frame * 71 + 5) % random_count];
-    float cs = r.x * 2.0f - 1.0f, sn = sqrt(1.0f - cs * cs);
+    float3 at = eye.xyz + (p.xyz - eye.xyz) * CM_DIV(scene_z, c.z);
+    float4 r = AT(randoms, (i * 13 + frame * 71 + 5) % random_count);
+    float cs = r.x * 2.0f - 1.0f, sn = CM_SQRT(1.0f - cs * cs);
     // six directions 60 degrees apart, rotated by a random angle (cos cs, sin sn)
     const float cos60[SPLASHES] = {1.0f, 0.5f, -0.5f, -1.0f, -0.5f, 0.5f};
     const float sin60[SPLASHES] = {0.0f, 0.8660254f, 0.8660254f, 0.0f, -0.8660254f, -0.8660254f};
@@ -162,10 +163,10 @@ void rain_update(__global float4 *pos, __global float4 *vel, __global float4 *sp
         float ca = cos60[k], sa = sin60[k];
         float dx = ca * cs - sa * sn, dz = sa * cs + ca * sn;
         float speed = SPLASH_SPEED * (0.6f + 0.4f * r.y);
-        spos[i * SPLASHES + k] = (float4)(at + (float3)(0.0f, 0.02f, 0.0f), SPLASH_LIFE_S * (0.5f + 0.5f * r.z));
-        svel[i * SPLASHES + k] = (float4)(dx * speed, 1.2f * speed, dz * speed, SPLASH_MASS);
+        AT(spos, i * SPLASHES + k) = (float4)(at + (float3)(0.0f, 0.02f, 0.0f), SPLASH_LIFE_S * (0.5f + 0.5f * r.z));
+        AT(svel, i * SPLASHES + k) = (float4)(dx * speed, 1.2f * speed, dz * speed, SPLASH_MASS);
     }
-    pos[i] = (float4)(0.0f);
+    AT(pos, i) = (float4)(0.0f);
 }
 
 // Is the sphere (centre in view space, radius) inside the view frustum?
@@ -173,7 +174,7 @@ static int sphere_visible(float3 c, float radius, float4 tan)
 {
     if (c.z + radius < tan.z || c.z - radius > tan.w)
         return 0;
-    float kx = sqrt(1.0f + tan.x * tan.x), ky = sqrt(1.0f + tan.y * tan.y);
+    float kx = CM_SQRT(1.0f + tan.x * tan.x), ky = CM_SQRT(1.0f + tan.y * tan.y);
     return fabs(c.x) - c.z * tan.x <= radius * kx && fabs(c.y) - c.z * tan.y <= radius * ky;
 }
 
@@ -185,7 +186,7 @@ void rain_expand(__global const float4 *pos, __global const float4 *vel, __globa
                  __global const float4 *svel, __global float4 *verts, int drop_count, float2 camera_cell,
                  CAMERA_PARAMS)
 {
-    int g = get_global_id(0);
+    int g = GLOBAL_ID(0);
     int splash = g >= drop_count;
     int slot = splash ? g - drop_count : g;
     int cluster = (splash ? slot / SPLASHES : slot) / PER_CLUSTER;
@@ -194,30 +195,32 @@ void rain_expand(__global const float4 *pos, __global const float4 *vel, __globa
     float2 corner = cluster_origin(cluster, camera_cell);
     float3 centre = (float3)(corner.x + 0.5f * CLUSTER_M, 0.5f * TOP_M, corner.y + 0.5f * CLUSTER_M);
     // drops drift with the wind out of their cell during their life: the sphere covers that drift
-    float cluster_radius = 0.5f * sqrt(2.0f * CLUSTER_M * CLUSTER_M + TOP_M * TOP_M) + DRIFT_M;
+    float cluster_radius = 0.5f * CM_SQRT(2.0f * CLUSTER_M * CLUSTER_M + TOP_M * TOP_M) + DRIFT_M;
     if (!sphere_visible(to_view(centre, CAMERA_ARGS), cluster_radius, tan))
         return;
 #endif
-    float4 p = splash ? spos[slot] : pos[slot];
+    // LLVM folds this per-lane choice of buffer into one load through a selected 64-bit pointer (v_cndmask of the
+    // two bases, v_addc for the offset): the one 64-bit address left in the relaxed build (tests/test_effects_relaxed)
+    float4 p = splash ? AT(spos, slot) : AT(pos, slot);
     if (p.w <= 0.0f)
         return;
-    float3 v = (splash ? svel[slot] : vel[slot]).xyz;
+    float3 v = (splash ? AT(svel, slot) : AT(vel, slot)).xyz;
     float3 streak = v * STREAK_S;
     float width = splash ? SPLASH_WIDTH_M : DROP_WIDTH_M;
 #if CULL
     float3 c = to_view(p.xyz, CAMERA_ARGS);
-    float reach = sqrt(streak.x * streak.x + streak.y * streak.y + streak.z * streak.z) + width;
+    float reach = CM_SQRT(streak.x * streak.x + streak.y * streak.y + streak.z * streak.z) + width;
     if (!sphere_visible(c, reach, tan))
         return;
 #endif
     float3 to_eye = eye.xyz - p.xyz;
     float3 side = (float3)(streak.y * to_eye.z - streak.z * to_eye.y, streak.z * to_eye.x - streak.x * to_eye.z,
                            streak.x * to_eye.y - streak.y * to_eye.x);
-    float len = sqrt(side.x * side.x + side.y * side.y + side.z * side.z);
-    side = len > 0.0f ? side * (width / len) : (float3)(width, 0.0f, 0.0f);
+    float len = CM_SQRT(side.x * side.x + side.y * side.y + side.z * side.z);
+    side = len > 0.0f ? side * CM_DIV(width, len) : (float3)(width, 0.0f, 0.0f);
     float kind = splash ? 2.0f : 1.0f;
-    verts[g * 4 + 0] = (float4)(p.xyz - side, kind);
-    verts[g * 4 + 1] = (float4)(p.xyz + side, kind);
-    verts[g * 4 + 2] = (float4)(p.xyz + streak + side, kind);
-    verts[g * 4 + 3] = (float4)(p.xyz + streak - side, kind);
+    AT(verts, g * 4 + 0) = (float4)(p.xyz - side, kind);
+    AT(verts, g * 4 + 1) = (float4)(p.xyz + side, kind);
+    AT(verts, g * 4 + 2) = (float4)(p.xyz + streak + side, kind);
+    AT(verts, g * 4 + 3) = (float4)(p.xyz + streak - side, kind);
 }
