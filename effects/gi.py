@@ -16,6 +16,7 @@ import inspect
 import numpy as np
 
 from gcnsim.errors import BadInput
+from gcnsim.isa.image_formats import IMAGE_FORMATS, quantise
 from gcnsim.paths import cache_dir
 
 from . import esram
@@ -38,14 +39,20 @@ VARIANTS = {
     "shared-sampler": "one sampler state for every fetch (same as default)",
     "dx9-samplers": "one sampler state per texture fetch, as a DX9 port binds them (same output, more SGPRs)",
     "rebake": "run and check the bake passes (capture, convolve) in the plan instead of using the cache",
+    "relaxed": "the runtime built as a console HLSL compiler builds: -cl-fast-relaxed-math, native divide (default)",
+    "ieee": "the runtime built with OpenCL's correctly rounded math (the offline bake is always ieee)",
 }
 VARIANTS.update(esram.VARIANTS)
-EXCLUSIVE = (("basis4", "basis6"), ("sample", "load"), ("shared-sampler", "dx9-samplers"), esram.EXCLUSIVE)
+EXCLUSIVE = (("basis4", "basis6"), ("sample", "load"), ("shared-sampler", "dx9-samplers"), ("relaxed", "ieee"),
+             esram.EXCLUSIVE)
 # Xbox One ESRAM candidates in priority order (effects/esram.py): the probe textures, then the output targets.
 ESRAM_CANDIDATES = ("irr0", "irr1", "probe_ground", "lit", "bounce")
 PASS_NAMES = ("capture", "convolve", "runtime")
 
-RUNTIME_TOL = Tolerance(max_abs=1e-4, max_rel=1e-3)                             # sampler vs manual filter
+# sampler vs manual filter; the outputs are R11G11B10F (lit) and RGBA16F (bounce): a float32 result an ulp away
+# can round to the neighbouring stored value, one 10-bit ulp (2^-5 relative) at most
+RUNTIME_TOL = Tolerance(max_abs=1e-4, max_rel=2.0 ** -5)
+R11G11B10F = IMAGE_FORMATS["r11g11b10f"]
 
 
 # ---------------------------------------------------------------- the camera's G-buffer (numpy ray cast, cached)
@@ -163,6 +170,15 @@ def gbuffer(size: str) -> dict[str, np.ndarray]:
     return result
 
 
+def console_gbuffer(size: str) -> dict[str, np.ndarray]:
+    """The G-buffer in the formats the runtime reads (docs/effects-ssr-gi-rain.md "Surface formats"): position +
+    AO RGBA32F (a stand-in for the depth reconstruction), normal + shadow RGBA16F, albedo RGBA8 (unorm),
+    quantised once so PoCL, the emulator and the reference read the same values."""
+    g = gbuffer(size)
+    return {"pos_ao": g["pos_ao"], "normal_shadow": g["normal_shadow"].astype(np.float16),
+            "albedo": np.rint(np.clip(g["albedo"], 0.0, 1.0) * 255).astype(np.uint8)}
+
+
 # ---------------------------------------------------------------- runtime reference
 def _bilinear(tex: np.ndarray, base_x, base_y, uv) -> np.ndarray:
     f0 = np.floor(uv)
@@ -195,7 +211,9 @@ def _reconstruct(k0, k1, n, basis: int):
 
 def runtime_reference(r, basis: int, light, sun, blend) -> dict[str, np.ndarray]:
     shape = r["pos_ao"].shape
-    pa, ns, alb = (r[k].reshape(-1, 4) for k in ("pos_ao", "normal_shadow", "albedo"))
+    pa = r["pos_ao"].reshape(-1, 4)
+    ns = r["normal_shadow"].reshape(-1, 4).astype(F32)                  # RGBA16F
+    alb = r["albedo"].reshape(-1, 4).astype(F32) / F32(255)             # RGBA8 (unorm)
     n = ns[:, :3]
     sky = (n[:, 0] == 0) & (n[:, 1] == 0) & (n[:, 2] == 0)
     sector = np.floor(pa[:, :2] / F32(SECTOR_M)).astype(np.int64)
@@ -228,7 +246,8 @@ def runtime_reference(r, basis: int, light, sun, blend) -> dict[str, np.ndarray]
     bounce = np.concatenate([gi, fade[:, None]], 1)
     lit[sky] = np.concatenate([alb[sky, :3], np.ones((int(sky.sum()), 1), F32)], 1)
     bounce[sky] = 0
-    return {"lit": lit.reshape(shape).astype(F32), "bounce": bounce.reshape(shape).astype(F32)}
+    return {"lit": quantise(R11G11B10F, lit.reshape(shape)[..., :3].astype(F32)),
+            "bounce": bounce.reshape(shape).astype(F32).astype(np.float16)}
 
 
 # ---------------------------------------------------------------- plan: bake (cached) + runtime
@@ -250,7 +269,7 @@ def build(choices: frozenset[str], size: str) -> EffectPlan:
     load, dx9 = "load" in choices, "dx9-samplers" in choices
     width, height = cfg["screen"]
     world = town(cfg["sectors"])
-    resources = {**_bake_inputs(size), "probe_ground": world["probe_ground"], **gbuffer(size),
+    resources = {**_bake_inputs(size), "probe_ground": world["probe_ground"], **console_gbuffer(size),
                  "cube": np.array([list(c) + [0.0] for c in WEATHER["cube"]], np.float32)}
     passes: list[PassSpec] = []
     if "rebake" in choices:
@@ -263,18 +282,20 @@ def build(choices: frozenset[str], size: str) -> EffectPlan:
     passes.append(PassSpec(
         name="runtime", source=SOURCE, kernel="gi_runtime",
         global_size=(-(-width // 8) * 8, -(-height // 8) * 8), local_size=(8, 8),
-        args=(Image("pos_ao", "pos_ao", "rgba32f"), Image("normal_shadow", "normal_shadow", "rgba32f"),
-              Image("albedo", "albedo", "rgba32f"), Image("irr0", "irr0", "rgba8"), Image("irr1", "irr1", "rgba8"),
+        args=(Image("pos_ao", "pos_ao", "rgba32f"), Image("normal_shadow", "normal_shadow", "rgba16f"),
+              Image("albedo", "albedo", "rgba8"), Image("irr0", "irr0", "rgba8"), Image("irr1", "irr1", "rgba8"),
               Image("heights", "probe_ground")) + samplers
-        + (Buffer("cube", "cube"), Buffer("lit", "lit", read_only=False), Buffer("bounce", "bounce", read_only=False),
+        + (Buffer("cube", "cube"), Image("lit", "lit", "r11g11b10f", access="write_only"),
+           Buffer("bounce", "bounce", read_only=False),
            Scalar("light", light), Scalar("sun", sun), Scalar("blend", blend),
            Scalar("screen", [width, height], "int32"), Scalar("sector_m", SECTOR_M)),
-        outputs=(Output("lit", (height, width, 4)), Output("bounce", (height, width, 4))),
+        outputs=(Output("lit", (height, width, 3)), Output("bounce", (height, width, 4), "float16")),
         defines={"BASIS": basis, "FETCH_LOAD": int(load), "DX9_SAMPLERS": int(dx9), "CUBE": cfg["cube"],
                  "STEPS": cfg["steps"]},
         tolerance=RUNTIME_TOL,
         reference=lambda r: runtime_reference(r, basis, light, sun, blend),
-        description="blend 2 hours, de-normalise by the weather light, height fade, + sky ambient cube, x AO"))
+        description="blend 2 hours, de-normalise by the weather light, height fade, + sky ambient cube, x AO",
+        math="ieee" if "ieee" in choices else "relaxed"))
     return esram.planned(EffectPlan("gi", "", size, resources, tuple(passes)), choices, ESRAM_CANDIDATES)
 
 

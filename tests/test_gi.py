@@ -65,10 +65,12 @@ def test_sector_texture_layout():
 
 def test_load_equals_sample_and_dx9_samplers_equal_shared(runs):
     base = runs["default"].resources
-    for variant, atol in (("load", 1e-4), ("dx9-samplers", 0.0)):
+    # load vs sample: 1e-4 apart in float32, then stored in R11G11B10F / RGBA16F: one 10-bit ulp at most
+    for variant, atol, rtol in (("load", 1e-4, 2.0 ** -5), ("dx9-samplers", 0.0, 0.0)):
         other = runs[variant].resources
-        np.testing.assert_allclose(other["lit"], base["lit"], atol=atol)
-        np.testing.assert_allclose(other["bounce"], base["bounce"], atol=atol)
+        np.testing.assert_allclose(other["lit"], base["lit"], atol=atol, rtol=rtol)
+        np.testing.assert_allclose(other["bounce"].astype(np.float32), base["bounce"].astype(np.float32),
+                                   atol=atol, rtol=rtol)
     samplers = [a for a in runs["dx9-samplers"].passes[0].launch["args"] if a["type"] == "sampler"]
     assert len(samplers) == 9 and len([a for a in runs["default"].passes[0].launch["args"]
                                        if a["type"] == "sampler"]) == 1
@@ -102,7 +104,8 @@ def test_gcn_registers_show_the_sampler_lessons():
     figures = {}
     for source in ("gi/gi.cl", "gi/gi_runtime.comp"):
         for name, defines in (("shared", {}), ("dx9", {"DX9_SAMPLERS": 1}), ("load", {"FETCH_LOAD": 1})):
-            (kernel,) = compile_source(SHADERS_DIR / source, "ps4", kernel="gi_runtime", defines=defines)
+            (kernel,) = compile_source(SHADERS_DIR / source, "ps4", kernel="gi_runtime", defines=defines,
+                                       include_dirs=[SHADERS_DIR])
             figures[source, name] = kernel
         shared, dx9, load = (figures[source, n] for n in ("shared", "dx9", "load"))
         assert dx9.sgprs > shared.sgprs > load.sgprs, (source, dx9.sgprs, shared.sgprs, load.sgprs)

@@ -12,6 +12,7 @@
 //   CUBE         capture resolution (texels per cubemap face edge)
 //   STEPS        height-field march steps of STEP_M metres for the capture rays
 #pragma OPENCL FP_CONTRACT OFF
+#include "common/console_math.h"   // the runtime: relaxed math (native_*) and 32-bit offsets, as HLSL compiles
 
 #ifndef BASIS
 #define BASIS 4
@@ -239,7 +240,7 @@ static float reconstruct(float4 e0, float4 e1, float3 n)
     float w2 = fmax(0.0f, dot3(basis_vector(2), n)), w3 = fmax(0.0f, dot3(basis_vector(3), n));
     float ws = w0 + w1 + w2 + w3;
     float r = e0.x * w0 + e0.y * w1 + e0.z * w2 + e0.w * w3;
-    return ws > 0.0f ? r / ws : 0.0f;
+    return ws > 0.0f ? CM_DIV(r, ws) : 0.0f;
 #else
     float3 n2 = n * n;
     float x = n.x > 0.0f ? e0.x : e0.y, y = n.y > 0.0f ? e0.z : e0.w, z = n.z > 0.0f ? e1.x : e1.y;
@@ -269,10 +270,10 @@ static float reconstruct(float4 e0, float4 e1, float3 n)
 __kernel __attribute__((reqd_work_group_size(8, 8, 1)))
 void gi_runtime(read_only image2d_t pos_ao, read_only image2d_t normal_shadow, read_only image2d_t albedo,
                 read_only image2d_t irr0, read_only image2d_t irr1, read_only image2d_t heights, SAMPLER_PARAMS,
-                __constant float4 *cube, __global float4 *lit, __global float4 *bounce,
+                __constant float4 *cube, write_only image2d_t lit, __global half *bounce,
                 float4 light, float4 sun, float4 blend, int2 screen, float sector_m)
 {
-    int x = get_global_id(0), y = get_global_id(1);
+    int x = GLOBAL_ID(0), y = GLOBAL_ID(1);
     if (x >= screen.x || y >= screen.y)
         return;
     float4 pa = read_imagef(pos_ao, (int2)(x, y));
@@ -281,12 +282,13 @@ void gi_runtime(read_only image2d_t pos_ao, read_only image2d_t normal_shadow, r
     float3 alb = read_imagef(albedo, (int2)(x, y)).xyz;
     int idx = y * screen.x + x;
     if (n.x == 0.0f && n.y == 0.0f && n.z == 0.0f) {    // sky
-        lit[idx] = (float4)(alb, 1.0f);
-        bounce[idx] = (float4)(0.0f);
+        write_imagef(lit, (int2)(x, y), (float4)(alb, 1.0f));
+        STORE_HALF4(bounce, idx, (float4)(0.0f));
         return;
     }
-    int2 sector = convert_int2(floor(pa.xy / sector_m));
-    float2 uv = clamp((pa.xy - convert_float2(sector) * sector_m) / SPACING_M - 0.5f, 0.0f, (float)(PROBES - 1));
+    int2 sector = convert_int2(floor(pa.xy * CM_RCP(sector_m)));   // 32 m: the reciprocal is exact
+    float2 uv = clamp((pa.xy - convert_float2(sector) * sector_m) * (1.0f / SPACING_M) - 0.5f, 0.0f,
+                      (float)(PROBES - 1));
     int h0 = (int)blend.x, h1 = (int)blend.y;
     int2 tex = (int2)(sector.x * 3 * PROBES, sector.y * HOURS * PROBES);
     float er, eg, eb;
@@ -298,10 +300,13 @@ void gi_runtime(read_only image2d_t pos_ao, read_only image2d_t normal_shadow, r
     float fade = clamp(1.0f - (fabs(pa.z - probe_h) - 2.0f) / 4.0f, 0.0f, 1.0f);
     float3 gi = e * (light.xyz * (light.w / NORM_SCALE)) * fade;
     float3 n2 = n * n;
-    float3 sky = cube[n.x > 0.0f ? 0 : 1].xyz * n2.x + cube[n.y > 0.0f ? 2 : 3].xyz * n2.y
-               + cube[n.z > 0.0f ? 4 : 5].xyz * n2.z;
+    // LLVM folds the per-lane choice of cube face into one load through a selected offset, which it widens to a
+    // 64-bit shift (v_lshl_b64): the one 64-bit address left in the relaxed build (tests/test_effects_relaxed)
+    float3 sky = (n.x > 0.0f ? AT_CONST(cube, 0) : AT_CONST(cube, 1)).xyz * n2.x
+               + (n.y > 0.0f ? AT_CONST(cube, 2) : AT_CONST(cube, 3)).xyz * n2.y
+               + (n.z > 0.0f ? AT_CONST(cube, 4) : AT_CONST(cube, 5)).xyz * n2.z;
     float ndl = fmax(0.0f, n.x * sun.x + n.y * sun.y + n.z * sun.z);
     float3 direct = light.xyz * (light.w * ndl * ns.w);
-    lit[idx] = (float4)(alb * (direct + (gi + sky) * pa.w), 1.0f);
-    bounce[idx] = (float4)(gi, fade);
+    write_imagef(lit, (int2)(x, y), (float4)(alb * (direct + (gi + sky) * pa.w), 1.0f));   // R11G11B10F
+    STORE_HALF4(bounce, idx, (float4)(gi, fade));                                            // RGBA16F
 }
