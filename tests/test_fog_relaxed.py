@@ -51,14 +51,30 @@ def address_pairs(isa_text: str) -> list[str]:
         regs = sorted(_vgprs(address))
         if len(regs) != 2:
             continue
-        high = regs[1]
-        for prev_op, prev_operands in reversed(instructions[:i]):
-            if prev_operands and high in _vgprs(prev_operands[0]) and not prev_op.startswith(("buffer_store",
-                                                                                             "s_", "flat_store")):
-                if not (prev_op.startswith("v_mov_b32") and prev_operands[-1] == "0"):
-                    found.append(f"{opcode} {', '.join(operands)} (high dword from {prev_op})")
+        high, j = regs[1], i
+        while True:                  # the writer of the high dword; a VGPR copy (v_mov_b32 vA, vB) is followed
+            writer = _writer(instructions, j, high)
+            if writer is None:
                 break
+            j, prev_op, prev_operands = writer
+            copied = _vgprs(prev_operands[-1]) if prev_op.startswith("v_mov_b32") else set()
+            if len(copied) == 1:
+                high = copied.pop()
+                continue
+            if not (prev_op.startswith("v_mov_b32") and prev_operands[-1] == "0"):
+                found.append(f"{opcode} {', '.join(operands)} (high dword from {prev_op})")
+            break
     return found
+
+
+def _writer(instructions, before: int, vgpr: int):
+    """(index, opcode, operands) of the last instruction before `before` that writes `vgpr`, or None."""
+    for j in range(before - 1, -1, -1):
+        prev_op, prev_operands = instructions[j]
+        if prev_operands and vgpr in _vgprs(prev_operands[0]) and not prev_op.startswith(("buffer_store", "s_",
+                                                                                          "flat_store")):
+            return j, prev_op, prev_operands
+    return None
 
 
 def _compiled(variant: str) -> dict[str, object]:
