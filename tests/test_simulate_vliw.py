@@ -40,3 +40,10 @@ def test_runaway_is_exit_1_and_bad_options_exit_2(run_cli):
     code, _, err = run_cli(["simulate", LAUNCHES / "copy.cl", "--launch", LAUNCHES / "copy.toml", "--target",
                             "hd5870", "--timeline", "/tmp/x.png"])
     assert code == 2 and "timing model" in err
+
+
+def test_launch_not_matching_the_kernel_is_exit_2(run_cli, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text((LAUNCHES / "copy.toml").read_text().replace('dtype = "float32"\nvalue', 'dtype = "int32"\nvalue'))
+    code, _, err = run_cli(["simulate", LAUNCHES / "copy.cl", "--launch", bad, "--target", "hd5870"])
+    assert code == 2 and "args[2] (scale" in err and "Traceback" not in err

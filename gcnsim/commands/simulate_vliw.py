@@ -34,6 +34,8 @@ def _source(args, target) -> dict:
     defines = {**launch_defines(args.launch), **dict(options.defines)}
     kernel = compile_source(args.source, target, kernel=launch.kernel, defines=defines,
                             include_dirs=options.include_dirs, denormals=options.denormals)[0]
+    from gcnsim.launch_check import check_launch
+    check_launch(kernel, launch, str(args.launch))          # before anything runs: exit 2 naming the argument
     reference = None
     if args.check:
         from gcnsim.pocl import run_launch
