@@ -33,6 +33,9 @@ class BufferArg:
     descriptor_set: int = 0        # GLSL/HLSL: the buffer's `set` and `binding` (unused for OpenCL C)
     binding: int | None = None
     array_index: int = 0           # GLSL/HLSL: the element of a descriptor array (`layer[8]`)
+    # GLSL/HLSL: the block given member by member, ((name, values), ...); `data` is then packed from the shader's
+    # reflection before anything runs (gcnsim.shader_fields.resolve_fields)
+    fields: tuple[tuple[str, tuple[float, ...]], ...] = ()
 
     @property
     def dtype(self) -> np.dtype:

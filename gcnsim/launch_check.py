@@ -17,6 +17,8 @@ KINDS = {"global_buffer": BufferArg, "dynamic_shared_pointer": LocalArg, "by_val
 
 def check_launch(kernel, launch: Launch, where: str) -> None:
     _check_group_size(kernel, launch, where)
+    from gcnsim.shader_fields import resolve_fields
+    launch = resolve_fields(kernel, launch, where)          # blocks given by member: packed and checked
     if kernel.radv_abi:
         from gcnsim.shader_launch import bind_buffers, push_constant_block
         bind_buffers(kernel, launch, where)

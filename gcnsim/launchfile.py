@@ -127,14 +127,43 @@ def _count(raw, where: _Where) -> int:
 
 
 def _buffer(raw, name, where, base_dir) -> BufferArg:
-    dtype = _dtype(raw, where)
-    count = _count(raw, where)
-    data = init_data(raw, where, base_dir, dtype, count)
+    fields = _fields(raw, where)
+    if fields:
+        data = np.zeros(0, np.uint32)                     # packed against the shader's block before anything runs
+    else:
+        dtype = _dtype(raw, where)
+        count = _count(raw, where)
+        data = init_data(raw, where, base_dir, dtype, count)
     placement = raw.get("placement", "main")
     if not isinstance(placement, str):
         raise where.fail("placement", "must be a string such as \"main\" or \"esram\"")
     return BufferArg(name=name, data=data, placement=placement, read_only=bool(raw.get("read_only", False)),
-                     **_binding(raw, where))
+                     fields=fields, **_binding(raw, where))
+
+
+def _flatten(value) -> list:
+    return [v for item in value for v in _flatten(item)] if isinstance(value, list) else [value]
+
+
+def _fields(raw, where: _Where) -> tuple:
+    """`fields = { inv_size = [0.03125, 0.03125], width = 32 }`: a GLSL/HLSL block by member name (numbers, or
+    lists of them, nested lists flattened: vectors, matrices column by column, arrays element by element)."""
+    table = raw.get("fields")
+    if table is None:
+        return ()
+    if not isinstance(table, dict) or not table:
+        raise where.fail("fields", "must be a table of member = value, e.g. fields = { scale = 2.0, size = [4, 4] }")
+    clash = [k for k in ("dtype", "count", "init") if k in raw]
+    if clash:
+        raise where.fail(clash[0], "a buffer given by fields takes its layout from the shader's block: drop "
+                                   "dtype, count and init")
+    out = []
+    for member, value in table.items():
+        flat = _flatten(value)
+        if not flat or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in flat):
+            raise where.fail(f"fields.{member}", "must be a number or a list of numbers")
+        out.append((str(member), tuple(flat)))
+    return tuple(out)
 
 
 def _binding(raw, where: _Where) -> dict:

@@ -22,6 +22,7 @@ import numpy as np
 from . import lavapipe_sets
 from .errors import BadInput, ToolchainError
 from .launch import Launch
+from .shader_fields import resolve_fields
 from .shader_launch import bind_buffers, push_constant_block
 
 LVP_ICD_JSON = "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json"
@@ -72,6 +73,7 @@ def check_reference(kernel, launch: Launch) -> tuple[list, bytes, bytes]:
     if not Path(LVP_ICD_JSON).is_file():
         raise ToolchainError("lavapipe", f"{LVP_ICD_JSON} missing; install the Debian package mesa-vulkan-drivers")
     where = f"kernel {kernel.name} (lavapipe)"
+    launch = resolve_fields(kernel, launch, where)
     launch.check_grid(where)
     bound = bind_buffers(kernel, launch, where)
     _check_formats(bound, where)

@@ -53,7 +53,8 @@ def _descriptor_type(section: str, type_name: str) -> str:
 def reflected_bindings(reflection: dict) -> list[dict]:
     """Every descriptor binding of the shader: set, binding, Vulkan descriptor type, array count, name; what a
     launch is checked against before it runs: a buffer block's fixed bytes (`block_bytes`) and, when it ends in a
-    runtime-sized array, where it starts and its stride (`runtime_offset_bytes`, `runtime_stride_bytes`); an image's dimensions (`dims`: 1, 2, 3, or
+    runtime-sized array, where it starts and its stride (`runtime_offset_bytes`, `runtime_stride_bytes`), and its
+    members (`members`: name, GLSL type, offset, array sizes and strides) for launch files that give it by field; an image's dimensions (`dims`: 1, 2, 3, or
     "cube") and a storage image's declared format (`format`, GLSL's name: rgba16f, rgba8 ...)."""
     bindings = []
     for section in REFLECTED_SECTIONS:
@@ -73,6 +74,11 @@ def _shape(section: str, res: dict, types: dict) -> dict:
     if section in ("ubos", "ssbos"):
         shape = {"block_bytes": int(res.get("block_size", 0))}
         members = types.get(str(res.get("type", "")), {}).get("members", [])
+        shape["members"] = [{"name": str(m.get("name", "")), "type": str(m.get("type", "")),
+                             "offset_bytes": int(m.get("offset", 0)), "array": [int(d) for d in m.get("array", [])],
+                             "array_stride": int(m.get("array_stride", 0)),
+                             "matrix_stride": int(m.get("matrix_stride", 16)), "row_major": bool(m.get("row_major")),
+                             "struct": str(m.get("type", "")) in types} for m in members]
         if members and list(members[-1].get("array", []))[:1] == [0]:     # `vec4 data[];`
             shape.update(runtime_offset_bytes=int(members[-1].get("offset", 0)),
                          runtime_stride_bytes=int(members[-1].get("array_stride", 0)))

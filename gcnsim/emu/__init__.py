@@ -21,6 +21,7 @@ from gcnsim.isa.descriptors import SamplerState, image_descriptor, sampler_descr
 from gcnsim.isa.image_formats import IMAGE_FORMATS, texels_from_memory, texels_to_memory
 from gcnsim.isa.instruction import Program
 from gcnsim.launch import BufferArg, ImageArg, Launch, SamplerArg
+from gcnsim.shader_fields import resolve_fields
 
 from . import abi, radv_setup, rodata
 from .executor import CODE_BASE, BatchEnv, EmulatorFault, RunawayWave, run_batch
@@ -77,6 +78,7 @@ def emulate(kernel: CompiledKernel, launch: Launch, program: Program | None = No
         program = program_from_kernel(kernel)
     started = time.perf_counter()
     radv = bool(kernel.radv_abi)           # GLSL/HLSL through RADV: its compute ABI (radv_setup.py)
+    launch = resolve_fields(kernel, launch, f"kernel {kernel.name}")   # blocks given by member, packed
     if radv:
         radv_setup.check_supported(kernel)
         res = radv_setup.resources(kernel)
