@@ -145,8 +145,12 @@ def test_reflection_sizes_push_constants_and_bindings(tmp_path):
                    capture_output=True)
     reflected = reflection.reflect(spv, spv)
     assert reflection.push_constant_bytes(reflected) == 20          # vec4 k + uint iterations
-    assert reflection.reflected_bindings(reflected) == [
-        {"set": 0, "binding": 0, "type": "storage_buffer", "count": 1, "name": "Data"}]
+    (binding,) = reflection.reflected_bindings(reflected)
+    assert {k: binding[k] for k in ("set", "binding", "type", "count", "name")} == \
+        {"set": 0, "binding": 0, "type": "storage_buffer", "count": 1, "name": "Data"}
+    # what a launch is checked against: `vec4 data[]` from byte 0, 16 bytes a element
+    assert binding["runtime_offset_bytes"] == 0 and binding["runtime_stride_bytes"] == 16
+    assert [m["name"] for m in binding["members"]] == ["data"]
 
 
 def test_vgpr_ladder_lands_on_every_occupancy_level_with_aco():
