@@ -19,7 +19,7 @@ KNOWN_MISCOMPILES = {
     "launch:scratch": "LLVM 16 r600 miscompiles byte stores into a private char array kept in registers: each of "
                       "the four byte inserts into a dword starts from the dword's old value, so only the last "
                       "survives (`MOV * T34.X` four times in the listing)",
-    "gi:runtime": "LLVM 16 r600 puts the albedo fetch (`TEX 0 @44`, CF 5) between the ALU_PUSH_BEFORE whose "
+    "gi:runtime": "LLVM 16 r600 puts the albedo fetch (the TEX at CF 5) between the ALU_PUSH_BEFORE whose "
                   "PRED_SETNE_INT narrows the active mask to the non-sky pixels and its JUMP: the sky pixels, which "
                   "store that albedo, never fetch it (the emulator applies the mask where AMD's ISA guide does, "
                   "in the clause)",

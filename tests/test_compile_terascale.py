@@ -78,7 +78,7 @@ def test_llvm_crash_is_a_reason_naming_the_kernel():
 
 
 def test_every_effect_kernel_compiles_for_cypress_with_images_as_tex_and_rat():
-    kernels = {k.name: k for k in compile_source(RAIN, "hd5870")}
+    kernels = {k.name: k for k in compile_source(RAIN, "hd5870", include_dirs=(SHADERS_DIR,))}
     assert sorted(kernels) == ["rain_expand", "rain_spawn", "rain_update"]
     update = kernels["rain_update"]
     assert "TEX_SAMPLE" in update.isa_text and "RID:2" in update.isa_text and "RID:3" in update.isa_text

@@ -27,8 +27,8 @@ EXPLICIT_OFFSET_BYTES = 36
 POOL_ALIGN_BYTES = 256
 LOCAL_ALIGN_BYTES = 16
 # OpenCL channel type / order values (CL/cl.h) for the implicit format argument
-CL_CHANNEL_TYPE = {"FLOAT": 0x10DE, "HALF_FLOAT": 0x10DD, "UNORM_INT8": 0x10D2}
-CL_CHANNEL_ORDER = {"R": 0x10B0, "RG": 0x10B2, "RGBA": 0x10B5}
+CL_CHANNEL_TYPE = {"FLOAT": 0x10DE, "HALF_FLOAT": 0x10DD, "UNORM_INT8": 0x10D2, "UNORM_INT16": 0x10D3}
+CL_CHANNEL_ORDER = {"R": 0x10B0, "RG": 0x10B2, "RGBA": 0x10B5}     # a format OpenCL has no name for: 0
 SAMPLER_ADDRESS_BITS = {"none": 0x0, "clamp_to_edge": 0x2, "clamp": 0x4, "repeat": 0x6, "mirrored_repeat": 0x8}
 
 
@@ -128,7 +128,7 @@ def _arg_parts(arg, allocations, local_offsets) -> list[tuple[bytes, int]]:
         depth, height, width, _ = arg.data.shape
         fmt = IMAGE_FORMATS[arg.format]
         size = np.array([width, height, depth if arg.dims == 3 else 0], dtype="<u4").tobytes()
-        form = np.array([CL_CHANNEL_TYPE[fmt.cl_channel_type], CL_CHANNEL_ORDER[fmt.cl_channel_order]],
+        form = np.array([CL_CHANNEL_TYPE.get(fmt.cl_channel_type, 0), CL_CHANNEL_ORDER.get(fmt.cl_channel_order, 0)],
                         dtype="<u4").tobytes()
         return [(bytes(4), 4), (size, 4), (form, 4)]
     if isinstance(arg, ScalarArg):

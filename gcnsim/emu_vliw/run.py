@@ -8,7 +8,7 @@ import numpy as np
 
 from gcnsim.errors import BadInput, KernelFailure
 from gcnsim.isa.descriptors import CLAMP_FOR_ADDRESSING, ImageResource, SamplerFields, SamplerState
-from gcnsim.isa.image_formats import IMAGE_FORMATS
+from gcnsim.isa.image_formats import IMAGE_FORMATS, quantise, texels_from_memory, texels_to_memory
 from gcnsim.launch import BufferArg, ImageArg, Launch, SamplerArg
 
 from .abi import Dispatch, lay_out
@@ -113,11 +113,15 @@ class Context:
         z = z if res.dims == 3 else np.zeros_like(z)
         keep = (x >= 0) & (x < res.width) & (y >= 0) & (y < res.height) & (z >= 0) & (z < res.depth)
         fmt = IMAGE_FORMATS[image.arg.format]
-        values = data[keep][:, :fmt.channels].view(np.float32)
-        surface = image.raw.view(fmt.dtype).reshape(res.depth, res.height, res.width, fmt.channels)
+        values = np.ascontiguousarray(data[keep][:, :fmt.channels]).view(np.float32)
         if fmt.unorm:
-            values = np.rint(np.clip(values, 0, 1) * 255.0)
-        surface[z[keep], y[keep], x[keep]] = values.astype(fmt.dtype)
+            top = 255.0 if fmt.channel_bytes == 1 else 65535.0
+            stored = np.rint(np.clip(values, 0, 1) * top).astype(fmt.dtype)
+        else:
+            stored = quantise(fmt, values)
+        raw = texels_to_memory(fmt, stored).reshape(values.shape[0], -1)
+        texel = ((z[keep] * res.height + y[keep]) * res.width + x[keep]) * raw.shape[1]
+        image.raw[(texel[:, None] + np.arange(raw.shape[1])[None, :]).reshape(-1)] = raw.reshape(-1)
 
     # --- counting ---------------------------------------------------------------------------------------
     def step(self, pc: int, st) -> None:
@@ -178,10 +182,10 @@ def _bind_images(kernel, launch: Launch):
 def _surface(arg: ImageArg) -> _Image:
     fmt = IMAGE_FORMATS[arg.format]
     depth, height, width, _ = arg.data.shape
-    raw = np.ascontiguousarray(arg.data, dtype=fmt.dtype).reshape(-1).view(np.uint8).copy()
+    raw = texels_to_memory(fmt, arg.data).copy()
     res = ImageResource(base=0, width=width, height=height, depth=depth, pitch=width, channels=fmt.channels,
                         channel_bytes=fmt.channel_bytes, unorm=fmt.unorm, dst_sel=fmt.dst_sel,
-                        dims=3 if arg.dims == 3 else 2)
+                        dims=3 if arg.dims == 3 else 2, format=fmt.name)
     return _Image(raw=raw, resource=res, arg=arg)
 
 
@@ -260,5 +264,5 @@ def _outputs(launch: Launch, dispatch: Dispatch, ctx: Context) -> dict:
             out[arg.name] = raw.view(arg.data.dtype).reshape(arg.data.shape).copy()
     for image in ctx.rats.values():
         fmt = IMAGE_FORMATS[image.arg.format]
-        out[image.arg.name] = image.raw.view(fmt.dtype).reshape(image.arg.data.shape).copy()
+        out[image.arg.name] = texels_from_memory(fmt, image.raw, image.arg.data.shape)
     return out
