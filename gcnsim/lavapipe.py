@@ -21,6 +21,7 @@ import numpy as np
 
 from . import lavapipe_sets
 from .errors import BadInput, ToolchainError
+from .isa.image_formats import IMAGE_FORMATS, texels_from_memory, texels_to_memory
 from .launch import Launch
 from .shader_fields import resolve_fields
 from .shader_launch import bind_buffers, push_constant_block
@@ -28,12 +29,13 @@ from .shader_launch import bind_buffers, push_constant_block
 LVP_ICD_JSON = "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json"
 WORKER = Path(__file__).with_name("lavapipe_worker.py")
 WORKER_TIMEOUT_S = 600
-# launch-file image formats (gcnsim.isa.image_formats) -> the Vulkan format with the same texel bytes; r11g11b10f
-# is not here: a launch holds it as 3 floats per texel, not packed
+# launch-file image formats (gcnsim.isa.image_formats) -> the Vulkan format with the same texel bytes in memory
+# (r11g11b10f: R in bits 0-10, G 11-21, B 22-31, as B10G11R11_UFLOAT_PACK32)
 VK_FORMATS = {"r32f": "VK_FORMAT_R32_SFLOAT", "rg32f": "VK_FORMAT_R32G32_SFLOAT",
               "rgba32f": "VK_FORMAT_R32G32B32A32_SFLOAT", "r16f": "VK_FORMAT_R16_SFLOAT",
               "rgba16f": "VK_FORMAT_R16G16B16A16_SFLOAT", "rgba8": "VK_FORMAT_R8G8B8A8_UNORM",
-              "r8": "VK_FORMAT_R8_UNORM", "rg8": "VK_FORMAT_R8G8_UNORM", "r16": "VK_FORMAT_R16_UNORM"}
+              "r8": "VK_FORMAT_R8_UNORM", "rg8": "VK_FORMAT_R8G8_UNORM", "r16": "VK_FORMAT_R16_UNORM",
+              "r11g11b10f": "VK_FORMAT_B10G11R11_UFLOAT_PACK32"}
 
 
 def run_launch(kernel, launch: Launch) -> dict[str, np.ndarray]:
@@ -55,8 +57,15 @@ def run_launch(kernel, launch: Launch) -> dict[str, np.ndarray]:
         request = {"spirv_path": str(spv), "entry": entry, "layout": layout, "resources": resources,
                    "push_constants_hex": push.hex(), "push_constant_bytes": len(push), "groups": groups}
         _run_worker(request, tmp)
-        return {r["name"]: np.load(r["path"], allow_pickle=False) for r in resources
-                if r["kind"] == "buffer" or (r["kind"] == "image" and r["access"] != "read_only")}
+        args = {b.arg.name: b.arg for b in bound}
+        out = {}
+        for r in resources:
+            if r["kind"] == "buffer":
+                out[r["name"]] = np.load(r["path"], allow_pickle=False)
+            elif r["kind"] == "image" and r["access"] != "read_only":   # the texels' bytes -> the launch's values
+                arg = args[r["name"]]
+                out[r["name"]] = texels_from_memory(IMAGE_FORMATS[arg.format], np.load(r["path"]), arg.data.shape)
+        return out
 
 
 # SPIR-V capabilities of subgroup operations (GroupNonUniform*, and the KHR ballot/vote extensions)
@@ -114,8 +123,13 @@ def _resource(bound, path: Path) -> dict:
     arg = bound.arg
     spec = {"name": arg.name, "kind": arg.kind, "set": bound.descriptor_set, "binding": bound.binding,
             "index": bound.array_index, "type": bound.type}
-    if arg.kind in ("buffer", "image"):
+    if arg.kind == "buffer":
         np.save(path, np.ascontiguousarray(arg.data), allow_pickle=False)
+        spec["path"] = str(path)
+    if arg.kind == "image":             # the texels as they lie in memory (r11g11b10f packed), (d, h, w, bytes)
+        depth, height, width, _ = arg.data.shape
+        raw = texels_to_memory(IMAGE_FORMATS[arg.format], arg.data).reshape(depth, height, width, -1)
+        np.save(path, raw, allow_pickle=False)
         spec["path"] = str(path)
     if arg.kind == "image":
         spec.update(format=arg.format, vk_format=VK_FORMATS[arg.format], dims=arg.dims, access=arg.access)

@@ -169,3 +169,30 @@ def test_uniform_atomic_reduced_across_the_wave(target, compiler):
     assert reference["hits"].tolist() == [2016 * (g + 1) for g in range(4)]
     checks = compare_outputs(emulate(kernel, launch, record=False).outputs, reference, "lavapipe")
     assert all(c.ok for c in checks), "; ".join(c.describe() for c in checks if not c.ok)
+
+
+@pytest.mark.parametrize("compiler", ("aco", "llvm"))
+@pytest.mark.parametrize("target", TARGETS)
+def test_r11g11b10f_texture_and_storage_image(target, compiler):
+    """lavapipe takes R11G11B10F images as packed words (it refused them before); its stores round toward zero,
+    the emulator's to nearest even: within one step of each channel's small float, and no more."""
+    from gcnsim.emu.check import small_float_image_names
+    from gcnsim.lavapipe import run_launch
+    launch = load_launch(RADV_TESTS / "r11g11b10f.toml")
+    kernel = compile_source(RADV_TESTS / "r11g11b10f.comp", target, compiler=compiler)[0]
+    reference = run_launch(kernel, launch)
+    assert reference["result"].shape == (1, 32, 32, 3) and len(np.unique(reference["result"])) > 100
+    emulated = emulate(kernel, launch, record=False).outputs
+    names = small_float_image_names(launch)
+    assert names == ("result",)
+    checks = compare_outputs(emulated, reference, "lavapipe", small_float_images=names)
+    assert all(c.ok for c in checks), "; ".join(c.describe() for c in checks if not c.ok)
+    assert not compare_outputs(emulated, reference, "lavapipe")[0].ok        # not bit-equal: the rounding differs
+
+
+def test_small_float_images_allow_one_step_only():
+    value = np.array([[[[0.375, 1.0, 2.0]]]], np.float32)
+    one_step = np.array([[[[0.375 + 2 ** -8, 1.0, 2.0]]]], np.float32)       # G: 6-bit mantissa at 0.25-0.5
+    two_steps = np.array([[[[0.375 + 2 ** -7, 1.0, 2.0]]]], np.float32)
+    assert compare_outputs({"i": one_step}, {"i": value}, small_float_images=("i",))[0].ok
+    assert not compare_outputs({"i": two_steps}, {"i": value}, small_float_images=("i",))[0].ok

@@ -176,7 +176,7 @@ def _simulate_effect(args, target) -> dict:
 def _dispatch(kernel, launch, target, args, reference, reference_name: str = "PoCL", **tolerance) -> dict:
     """Emulate one dispatch (and check it against PoCL when `reference` is given)."""
     from gcnsim.emu import DEFAULT_MAX_INSTRUCTIONS, emulate
-    from gcnsim.emu.check import compare_outputs, unorm_image_names
+    from gcnsim.emu.check import compare_outputs, small_float_image_names, unorm_image_names
     from gcnsim.isa import program_from_kernel
 
     program = program_from_kernel(kernel)
@@ -195,7 +195,8 @@ def _dispatch(kernel, launch, target, args, reference, reference_name: str = "Po
         entry["check"] = "skipped"
         entry["buffers"] = []
     else:
-        checks = compare_outputs(result.outputs, reference(), reference_name, unorm_image_names(launch), **tolerance)
+        checks = compare_outputs(result.outputs, reference(), reference_name, unorm_image_names(launch),
+                                 small_float_image_names(launch) if reference_name == "lavapipe" else (), **tolerance)
         entry["check"] = "pass" if all(c.ok for c in checks) else "fail"
         entry["buffers"] = [{"name": c.name, "ok": c.ok, "elements": c.elements, "mismatches": c.mismatches,
                              "first_index": c.first_index, "emulator": c.emulator_value, "pocl": c.pocl_value,

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcnsim.isa.image_formats import IMAGE_FORMATS
+from gcnsim.isa.image_formats import IMAGE_FORMATS, texels_to_memory
 
 FLOAT_ULPS = 64               # element passes if within this many ulps of PoCL's value ...
 FLOAT_ABS_FRACTION = 1e-5     # ... or within this fraction of the buffer's largest PoCL magnitude
@@ -89,13 +89,16 @@ UNORM_LSB = 1
 
 
 def compare_outputs(emulated: dict, reference: dict, reference_name: str = "PoCL", unorm_images=(),
-                    **tolerances) -> list[BufferCheck]:
+                    small_float_images=(), **tolerances) -> list[BufferCheck]:
     """Every buffer the reference (PoCL, or lavapipe for GLSL/HLSL) returned, in its order. `unorm_images`: the
-    names of written unorm8 images, compared within UNORM_LSB."""
+    names of written unorm8 images, compared within UNORM_LSB; `small_float_images`: written r11g11b10f images,
+    compared within one step of each channel's small float (SMALL_FLOAT_STEPS)."""
     results = []
     for name, ref in reference.items():
         if name not in emulated:
             check = BufferCheck(name, False, int(np.asarray(ref).size), int(np.asarray(ref).size))
+        elif name in small_float_images:
+            check = _compare_small_floats(name, np.asarray(emulated[name]), np.asarray(ref))
         elif name in unorm_images:
             check = dataclasses.replace(compare_buffer(
                 name, np.asarray(emulated[name]).astype(np.float32), np.asarray(ref).astype(np.float32), ulps=0,
@@ -104,6 +107,36 @@ def compare_outputs(emulated: dict, reference: dict, reference_name: str = "PoCL
             check = compare_buffer(name, emulated[name], ref, **tolerances)
         results.append(dataclasses.replace(check, reference=reference_name))
     return results
+
+
+# r11g11b10f stores: lavapipe (llvmpipe) rounds float32 toward zero to the 6/6/5-bit mantissas, the emulator to
+# nearest even (an assumption, gcnsim/isa/image_formats.py); measured on tests/shaders/radv/r11g11b10f.comp: 1499
+# of 3072 channels one step below the emulator's, none above (docs/emulator.md)
+SMALL_FLOAT_STEPS = 1
+
+
+def _compare_small_floats(name: str, emulated: np.ndarray, reference: np.ndarray) -> BufferCheck:
+    fmt = IMAGE_FORMATS["r11g11b10f"]
+    if emulated.shape != reference.shape:
+        return BufferCheck(name, False, reference.size, reference.size, 0, None, None)
+    words = [texels_to_memory(fmt, x).view("<u4").astype(np.int64) for x in (emulated, reference)]
+    steps, shift = [], 0
+    for bits in fmt.packed_bits:                       # per channel: the difference of the small-float patterns
+        fields = [(w >> shift) & ((1 << bits) - 1) for w in words]
+        steps.append(np.abs(fields[0] - fields[1]))
+        shift += bits
+    bad = np.flatnonzero(np.stack(steps, axis=-1).reshape(-1) > SMALL_FLOAT_STEPS)
+    a, b = emulated.reshape(-1), reference.reshape(-1)
+    if bad.size == 0:
+        return BufferCheck(name, True, b.size, 0)
+    i = int(bad[0])
+    return BufferCheck(name, False, b.size, int(bad.size), i, a[i].item(), b[i].item())
+
+
+def small_float_image_names(launch) -> tuple[str, ...]:
+    """The written r11g11b10f images of a launch (compared within SMALL_FLOAT_STEPS)."""
+    return tuple(a.name for a in launch.args if getattr(a, "kind", "") == "image" and a.access != "read_only"
+                 and a.format == "r11g11b10f")
 
 
 def unorm_image_names(launch) -> tuple[str, ...]:
