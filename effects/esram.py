@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gcnsim.isa.image_formats import IMAGE_FORMATS
+
 from .base import Buffer, EffectPlan, Image
 
 # What ESRAM already holds when the effects run: a 900p frame (AC4 shipped at 1600x900 on Xbox One).
@@ -58,11 +60,19 @@ def planned(plan: EffectPlan, choices: frozenset[str], candidates: tuple[str, ..
 
 
 def surface_bytes(plan: EffectPlan) -> dict[str, int]:
-    """Bytes of every resource of the plan (scene arrays and pass outputs)."""
+    """Bytes of every resource of the plan (scene arrays and pass outputs) as the GPU stores it: a resource bound as
+    an image takes its format's texel size (an R11G11B10F target is 4 bytes per texel, though its launch data are
+    three float32 channels)."""
     sizes = {name: int(array.nbytes) for name, array in plan.resources.items()}
     for spec in plan.passes:
         for out in spec.outputs:
             sizes.setdefault(out.resource, int(np.prod(out.shape)) * np.dtype(out.dtype).itemsize)
+    for spec in plan.passes:
+        for b in spec.args:
+            if isinstance(b, Image) and b.resource in sizes and IMAGE_FORMATS[b.format].packed:
+                fmt = IMAGE_FORMATS[b.format]
+                channel_bytes = np.dtype(fmt.channel_dtype).itemsize * fmt.channels
+                sizes[b.resource] = sizes[b.resource] // channel_bytes * fmt.texel_bytes
     return sizes
 
 

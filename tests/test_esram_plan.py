@@ -74,3 +74,12 @@ def test_simulate_json_reports_pools_and_the_plan_on_xb1(run_cli):
     assert [r["resource"] for r in plan["esram_resident"]][:2] == ["froxels", "volume"]
     assert {"dram", "esram"} <= set(doc["passes"][0]["bytes"])
     assert np.isclose(sum(r["bytes"] for r in plan["esram_reserved"]), 1600 * 900 * 12)
+
+
+def test_surface_bytes_are_the_formats_texel_bytes():
+    gi = next(e for e in list_effects() if e.name == "gi")
+    plan = gi.plan("default", "full")
+    sizes = esram.surface_bytes(plan)
+    assert sizes["lit"] == 1920 * 1080 * 4                   # R11G11B10F: one dword per texel (data: 3 x float32)
+    assert sizes["bounce"] == 1920 * 1080 * 8                # RGBA16F buffer
+    assert "lit" in plan.esram and "bounce" not in plan.esram
