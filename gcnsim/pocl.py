@@ -201,8 +201,9 @@ def _image(cl, ctx, arg: ImageArg, kernel_name: str):
         usable = [name for name, f in IMAGE_FORMATS.items() if f.pocl_format is None
                   and (getattr(cl.channel_order, f.cl_channel_order), getattr(cl.channel_type, f.cl_channel_type))
                   in supported]
-        raise BadInput(f"kernel {kernel_name}: image '{arg.name}' is {arg.format} (CL_{order}, CL_{ctype}), which "
-                       f"this PoCL device cannot create ({arg.dims}-D, {arg.access}); it supports "
+        bound = f"bound as {spec.name}: " if spec is not real else ""
+        raise BadInput(f"kernel {kernel_name}: image '{arg.name}' is {arg.format} ({bound}CL_{order}, CL_{ctype}), "
+                       f"which this PoCL device cannot create ({arg.dims}-D, {arg.access}); it supports "
                        f"{', '.join(usable)} of gcnsim's formats. The emulator runs {arg.format}: simulate without "
                        f"--check")
     return cl.create_image(ctx, access | mf.COPY_HOST_PTR, fmt, shape=shape, hostbuf=data.copy())

@@ -107,10 +107,16 @@ def test_build_options_are_stable(tmp_path):
     assert opts == ("-cl-std=CL1.2", f"-I{tmp_path.resolve()}", "-DA", "-DB=2")
 
 
-def test_image_format_pocl_cannot_create_is_bad_input(source):
-    """PoCL has no CL_RG channel order: an rg32f image is refused with what to do, not a pyopencl traceback."""
-    launch = Launch("sample2d", (4, 1), (4, 1), (ImageArg("img", np.zeros((1, 1, 4, 2), np.float32), "rg32f"),
-                                                  SamplerArg("smp"), BufferArg("out", np.zeros(4, np.float32)),
+def test_image_format_pocl_cannot_create_binds_its_nearest_exact_format(source, monkeypatch):
+    """PoCL has no CL_RG channel order: an rg32f image binds RGBA32F with (r, g, 0, 1) (image_formats.to_pocl), so
+    the kernel reads what CL_RG would give; a format the device cannot create at all is refused with what to do,
+    not a pyopencl traceback."""
+    img = np.stack([np.arange(4, dtype=np.float32), np.full(4, 7.0, np.float32)], -1).reshape(1, 1, 4, 2)
+    launch = Launch("sample2d", (4, 1), (4, 1), (ImageArg("img", img, "rg32f"), SamplerArg("smp"),
+                                                  BufferArg("out", np.zeros(4, np.float32)),
                                                   ScalarArg("width", np.int32(4))))
-    with pytest.raises(BadInput, match=r"image 'img' is rg32f \(CL_RG, CL_FLOAT\).*supports r32f, .*without --check"):
+    np.testing.assert_allclose(pocl.run_launch(source, launch)["out"], [0.0, 0.75, 1.75, 2.75], atol=1e-2)
+    import pyopencl as cl
+    monkeypatch.setattr(cl, "get_supported_image_formats", lambda *args: [])
+    with pytest.raises(BadInput, match=r"image 'img' is rg32f \(bound as rgba32f: CL_RGBA, CL_FLOAT\).*without --check"):
         pocl.run_launch(source, launch)
