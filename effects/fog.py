@@ -41,6 +41,7 @@ VARIANTS = {
     "split": "density and lighting as two passes (decoupled; a density volume goes through memory)",
     "slices64": "64 depth slices (160x90x64; small: 16)",
     "slices128": "128 depth slices (160x90x128; small: 32)",
+    "xy2": "the volume doubled across the screen instead: 320x180x64 (small: 64x36x16)",
     "esm": "sun shadow from the 4x downsampled, separably box-blurred exponential shadow map",
     "pcf16": "sun shadow from 16-tap PCF on the raw cascades (no ESM passes)",
     "float4": "apply pass reads and writes RGBA16F colour (fourth channel: transmittance, stored)",
@@ -53,7 +54,7 @@ VARIANTS = {
     "noise-texture": "density noise from one trilinear fetch of a tileable 64^3 noise texture (repeat addressing)",
 }
 VARIANTS.update(esram.VARIANTS)
-EXCLUSIVE = (("fused", "split"), ("slices64", "slices128"), ("esm", "pcf16"), ("float4", "float3"),
+EXCLUSIVE = (("fused", "split"), ("slices64", "slices128", "xy2"), ("esm", "pcf16"), ("float4", "float3"),
              ("small-group", "big-lds"), ("relaxed", "ieee"), ("alu-noise", "noise-texture"), esram.EXCLUSIVE)
 # Xbox One ESRAM candidates in priority order (effects/esram.py): the froxel volume the main pass writes, the
 # accumulated volume, the ESM targets, the split density volume.
@@ -154,6 +155,8 @@ def noise_texture() -> np.ndarray:
 def _build(choices: frozenset[str], size: str) -> EffectPlan:
     spec = SIZES[size]
     slices = spec.slices["slices128" if "slices128" in choices else "slices64"]
+    if "xy2" in choices:                  # the talk's "double resolution" read as twice the froxels across x and y
+        spec = replace(spec, volume=(2 * spec.volume[0], 2 * spec.volume[1]))
     params = PARAMS
     scene = _scene(size)
     passes: list[PassSpec] = []
