@@ -14,11 +14,7 @@ MAX_FUNCTION_LINES = 60
 MAX_EXCEPTIONS = 5
 
 # "path" (a file) or "path::function" -> why it is over budget for now.
-EXCEPTIONS: dict[str, str] = {
-    "gcnsim/timing/core.py::opportunity": "the issue opportunity's arbitration in one compiled piece (62 lines); "
-                                          "a split changes the compiled core, whose goldens are re-verified at each "
-                                          "change: due in the next tidy of the core (issue 15, fast-core)",
-}
+EXCEPTIONS: dict[str, str] = {}
 
 
 def source_files(root: Path = REPO_ROOT) -> list[Path]:

@@ -1,20 +1,20 @@
 """Batched opportunities: while every due wave of a SIMD wants the VALU, the SALU or a branch, its opportunities
-are run here back to back with the same arbitration as core.opportunity (oldest first, one per kind, VALU busy, ALU
-dependencies) without going through the event heap; no other SIMD can observe them. The cycles a wave waited are
-charged as the general path would have (charge_ready_wait), then the instruction goes through the one issue path
-(issue.issue)."""
+are run here back to back with the same arbitration as core.opportunity (wave.standing: oldest first, one per
+kind, VALU busy; then ALU dependencies) without going through the event heap; no other SIMD can observe them.
+The cycles a wave waited are charged as the general path would have (charge_ready_wait), then the instruction goes
+through the one issue path (issue.issue)."""
 from __future__ import annotations
 
 from .costs import VALU
-from .jit import njit
+from .jit import njit, njit_inline
 from .layout import (INF, P_PERIOD, S_CU, S_INDEX, S_NW, S_VALU_FREE, W_ACCT, W_ALU_DONE, W_ALU_PC, W_KIND, W_PC,
                      W_READY, W_REASON, X_ERROR)
 from .result import CONFLICT, DEPENDENCY, ISSUED
 from .issue import issue
-from .wave import charge, depends, wait
+from .wave import KIND_TAKEN, NOT_READY, VALU_BUSY, charge, depends, standing, wait
 
 
-@njit
+@njit_inline
 def charge_ready_wait(st, w, tau, k):
     """Before a batched issue at tau: charge the wave's wait as the general path would have, i.e. a VALU wave's
     wait for its own multi-cycle op as issued, a wait that ended at its ready cycle to its reason, the rest as
@@ -30,7 +30,7 @@ def charge_ready_wait(st, w, tau, k):
     charge(st, w, tau, ISSUED)
 
 
-@njit
+@njit_inline
 def _scan(st, s, tau):
     """(cut, others) before a batch: the first cycle a wave whose next instruction is not batchable is due
     (tau itself if one is due now), and how many batchable waves want the SALU or a branch."""
@@ -68,18 +68,16 @@ def valu_run(st, s, tau):
         valu_free = st.sm[s, S_VALU_FREE]
         for i in range(st.sm[s, S_NW]):
             w = st.sw[s, i]
-            r = st.wv[w, W_READY]
-            if r > tau:
-                if r < soonest:
-                    soonest = r
+            state = standing(st, w, tau, used, valu_free)
+            if state == NOT_READY:
+                soonest = min(soonest, st.wv[w, W_READY])
+                continue
+            if state == KIND_TAKEN:
+                continue
+            if state == VALU_BUSY:
+                soonest = min(soonest, valu_free)
                 continue
             k = st.wv[w, W_KIND]
-            if k & used:
-                continue
-            if k == VALU and valu_free > tau:
-                if valu_free < soonest:
-                    soonest = valu_free
-                continue
             if k != VALU and st.wv[w, W_ALU_DONE] > tau and depends(st, st.wv[w, W_PC], st.wv[w, W_ALU_PC]):
                 r = wait(st, w, tau, DEPENDENCY, st.wv[w, W_ALU_DONE])
                 if r < soonest:

@@ -17,7 +17,7 @@ from __future__ import annotations
 from .batch import valu_run
 from .costs import BRANCH, EXPORT, LDS, OP_ENDPGM, OP_SMEM, OP_WAITCNT, SCALAR, VALU, VMEM
 from .issue import issue, release_barrier
-from .jit import njit
+from .jit import njit, njit_inline
 from .layout import (C_EXPORT_FREE, C_LDS_FREE, EV_WAVE_END, G_LIVE, G_NARR, INF, P_LGKMCNT_MAX, P_LOG, P_MARGIN,
                      P_PERIOD, P_VMCNT_MAX, RUN_BUDGET, RUN_DONE, RUN_ERROR, RUN_EVENTS_FULL, RUN_HEAP_FULL, S_CU,
                      S_INDEX, S_NW, S_SCHED, S_VALU_FREE, S_VALU_OWNER, V_FREE, W_ALU_DONE, W_ALU_PC, W_END, W_EXN,
@@ -27,14 +27,14 @@ from .placement import dispatcher_release, place_groups
 from .result import CONFLICT, DEPENDENCY, EXPCNT, ISSUED, LGKMCNT, VMCNT, WAVE_CATEGORIES
 from .schedule import heap_pop, heap_push, log_event
 from .units import timeline_add
-from .wave import charge, depends, kth, prune, vm_at, vm_prune, wait
+from .wave import KIND_TAKEN, NOT_READY, VALU_BUSY, charge, depends, kth, prune, standing, vm_at, vm_prune, wait
 
 WC = WAVE_CATEGORIES
 
 
 # --- counters (vmcnt in order: a ring; lgkmcnt / expcnt: unordered small lists) ---
 
-@njit
+@njit_inline
 def _blocked(st, w, cu, pc, k, op, t):
     """0 if a non-VALU wave may issue now, else the cycle to look again (having charged the reason)."""
     if k == VMEM:
@@ -99,7 +99,7 @@ def _wave_done(st, w):
         place_groups(st, end)
 
 
-@njit
+@njit_inline
 def _remove(st, s, w):
     n = st.sm[s, S_NW]
     j = 0
@@ -111,11 +111,19 @@ def _remove(st, s, w):
     st.sm[s, S_NW] = j
 
 
-@njit
+@njit_inline
+def _finish(st, s, nfin):
+    """The waves of SIMD s that issued s_endpgm in this opportunity (st.scratch[:nfin]) leave it."""
+    for j in range(nfin):
+        w = st.scratch[j]
+        _remove(st, s, w)
+        _wave_done(st, w)
+
+
+@njit_inline
 def opportunity(st, s, t):
     """One issue opportunity of SIMD s at cycle t; returns the next cycle it has something to try."""
     cu = st.sm[s, S_CU]
-    period = st.P[P_PERIOD]
     valu_free = st.sm[s, S_VALU_FREE]
     used = 0
     nxt = INF
@@ -123,38 +131,29 @@ def opportunity(st, s, t):
     nfin = 0
     for i in range(st.sm[s, S_NW]):
         w = st.sw[s, i]
-        r = st.wv[w, W_READY]
-        if r > t:
-            if r < nxt:
-                nxt = r
+        state = standing(st, w, t, used, valu_free)
+        if state == NOT_READY:
+            nxt = min(nxt, st.wv[w, W_READY])
             continue
-        k = st.wv[w, W_KIND]
-        if k & used:
+        if state == KIND_TAKEN:
             if st.wv[w, W_REASON] != CONFLICT:
                 charge(st, w, t, CONFLICT)
             retry = True
             continue
-        pc = st.wv[w, W_PC]
-        if k == VALU:
-            if valu_free > t:
-                reason = ISSUED if st.sm[s, S_VALU_OWNER] == w else CONFLICT
-                if st.wv[w, W_REASON] != reason:
-                    charge(st, w, t, reason)
-                if valu_free < nxt:
-                    nxt = valu_free
-                continue
-            op = 0
-        else:
-            op = st.c_op[pc]
-            blocked = _blocked(st, w, cu, pc, k, op, t)
-            if blocked:
-                if blocked < nxt:
-                    nxt = blocked
-                continue
+        if state == VALU_BUSY:
+            reason = ISSUED if st.sm[s, S_VALU_OWNER] == w else CONFLICT
+            if st.wv[w, W_REASON] != reason:
+                charge(st, w, t, reason)
+            nxt = min(nxt, valu_free)
+            continue
+        k, pc = st.wv[w, W_KIND], st.wv[w, W_PC]
+        op = 0 if k == VALU else st.c_op[pc]
+        blocked = 0 if k == VALU else _blocked(st, w, cu, pc, k, op, t)
+        if blocked:
+            nxt = min(nxt, blocked)
+            continue
         if st.wv[w, W_ALU_DONE] > t and depends(st, pc, st.wv[w, W_ALU_PC]):
-            r = wait(st, w, t, DEPENDENCY, st.wv[w, W_ALU_DONE])
-            if r < nxt:
-                nxt = r
+            nxt = min(nxt, wait(st, w, t, DEPENDENCY, st.wv[w, W_ALU_DONE]))
             continue
         used |= k
         issue(st, w, s, cu, pc, op, t)
@@ -162,17 +161,14 @@ def opportunity(st, s, t):
         if op == OP_ENDPGM:
             st.scratch[nfin] = w
             nfin += 1
-        elif st.wv[w, W_READY] < nxt:
-            nxt = st.wv[w, W_READY]
+        else:
+            nxt = min(nxt, st.wv[w, W_READY])
     if nfin:
-        for j in range(nfin):
-            w = st.scratch[j]
-            _remove(st, s, w)
-            _wave_done(st, w)
+        _finish(st, s, nfin)
     elif used and not used & ~(VALU | SCALAR | BRANCH) and not st.P[P_LOG]:
-        return valu_run(st, s, t + period)
+        return valu_run(st, s, t + st.P[P_PERIOD])
     if retry or nxt <= t:
-        return t + period
+        return t + st.P[P_PERIOD]
     return nxt
 
 

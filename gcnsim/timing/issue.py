@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from .costs import (OP_BARRIER, OP_ENDPGM, OP_EXPORT, OP_GDS, OP_LDS, OP_MESSAGE, OP_NOP, OP_SALU, OP_SLEEP, OP_SMEM,
                     OP_VATOMIC, OP_VSTORE, SCALAR, VALU)
-from .jit import njit
+from .jit import njit, njit_inline
 from .layout import (C_SALU, ERR_QUEUE, ERR_STREAM_END, EV_ISSUE, G_LIVE, G_NARR, G_SIZE, INF, P_BARRIER_CYCLES,
                      P_LDS_BANKS, P_LDS_LATENCY, P_LINE_BYTES, P_LOG, P_PERIOD, QUEUE, W_ACCT,
                      W_END, W_EXN, W_GROUP, W_LGN, W_POS, W_READY, W_REASON, W_REC, W_SIDX, W_SIMD, W_UID, W_VMH,
@@ -18,7 +18,7 @@ from .wave import advance, alu, fetch, push, vm_at
 WC = WAVE_CATEGORIES
 
 
-@njit
+@njit_inline
 def record(st, w, pos):
     """The memory record of the wave's instruction at `pos` (records are in position order), or -1."""
     c, end = st.wv[w, W_REC], st.rec_start[w + 1]
@@ -28,7 +28,7 @@ def record(st, w, pos):
     return c if c < end and st.rec_pos[c] == pos else -1
 
 
-@njit
+@njit_inline
 def memory_op(st, w, cu, pc, op, t, pos):
     """SMEM and vector memory: drive the unit, queue the completion on lgkmcnt / vmcnt."""
     rec = record(st, w, pos)
@@ -89,7 +89,7 @@ def issue_other(st, w, s, cu, pc, op, t):
     return period
 
 
-@njit
+@njit_inline
 def issue(st, w, s, cu, pc, op, t):
     """Issue the wave's next instruction at t: drive its unit, charge its cycles, advance the wave."""
     period = st.P[P_PERIOD]

@@ -11,7 +11,7 @@ from collections import namedtuple
 
 import numpy as np
 
-from .jit import njit
+from .jit import njit, njit_inline
 
 LineCaches = namedtuple("LineCaches", "key dirty pool prev next head tail count cap node_base table table_base "
                                       "table_mask hits misses")
@@ -35,13 +35,13 @@ def new_caches(capacities) -> LineCaches:
     return c
 
 
-@njit
+@njit_inline
 def _hash(line, mask):
     h = line * -7046029254386353131
     return (h ^ (h >> 29)) & mask
 
 
-@njit
+@njit_inline
 def _find(c, k, line):
     """(table slot, node) of `line` in cache k; node -1 (and the free slot) when absent."""
     base, mask = c.table_base[k], c.table_mask[k]
@@ -53,7 +53,7 @@ def _find(c, k, line):
         h = (h + 1) & mask
 
 
-@njit
+@njit_inline
 def _table_delete(c, k, slot):
     base, mask = c.table_base[k], c.table_mask[k]
     j = slot - base
@@ -69,7 +69,7 @@ def _table_delete(c, k, slot):
         h = (h + 1) & mask
 
 
-@njit
+@njit_inline
 def _unlink(c, k, n):
     p, q = c.prev[n], c.next[n]
     if p >= 0:
@@ -82,31 +82,22 @@ def _unlink(c, k, n):
         c.tail[k] = p
 
 
-@njit
-def _push_tail(c, k, n):
-    t = c.tail[k]
-    c.prev[n] = t
-    c.next[n] = -1
-    if t >= 0:
-        c.next[t] = n
+@njit_inline
+def _push(c, k, n, to_tail):
+    """Link node n at the tail (most recently used) or at the head (evicted next) of cache k's recency list."""
+    inward, outward = (c.prev, c.next) if to_tail else (c.next, c.prev)
+    end, other_end = (c.tail, c.head) if to_tail else (c.head, c.tail)
+    e = end[k]
+    inward[n] = e
+    outward[n] = -1
+    if e >= 0:
+        outward[e] = n
     else:
-        c.head[k] = n
-    c.tail[k] = n
+        other_end[k] = n
+    end[k] = n
 
 
-@njit
-def _push_head(c, k, n):
-    h = c.head[k]
-    c.next[n] = h
-    c.prev[n] = -1
-    if h >= 0:
-        c.prev[h] = n
-    else:
-        c.tail[k] = n
-    c.head[k] = n
-
-
-@njit
+@njit_inline
 def access(c, k, line, write):
     """Touch `line` in cache k: (hit, node, evicted dirty line?, that line, its pool). A write marks it dirty."""
     slot, n = _find(c, k, line)
@@ -115,7 +106,7 @@ def access(c, k, line, write):
         if write:
             c.dirty[n] = 1
         _unlink(c, k, n)
-        _push_tail(c, k, n)
+        _push(c, k, n, True)
         return True, n, False, _EMPTY, 0
     c.misses[k] += 1
     n = c.head[k]
@@ -134,11 +125,11 @@ def access(c, k, line, write):
     c.dirty[n] = 1 if write else 0
     c.pool[n] = 0
     c.table[slot] = n
-    _push_tail(c, k, n)
+    _push(c, k, n, True)
     return False, n, evicted, victim, victim_pool
 
 
-@njit
+@njit_inline
 def invalidate(c, k, line):
     slot, n = _find(c, k, line)
     if n >= 0:
@@ -147,7 +138,7 @@ def invalidate(c, k, line):
         c.dirty[n] = 0
         c.count[k] -= 1
         _unlink(c, k, n)
-        _push_head(c, k, n)
+        _push(c, k, n, False)
 
 
 @njit

@@ -2,13 +2,13 @@
 order, the order Python's heapq gave (cycle, uid) tuples) and the listener event log."""
 from __future__ import annotations
 
-from .jit import njit
+from .jit import njit_inline
 from .layout import P_PERIOD, S_INDEX, S_SCHED, X_EV_LEN, X_HEAP_LEN
 
 _SIMD_BITS = 12
 
 
-@njit
+@njit_inline
 def heap_push(st, t, s):
     h = st.heap
     i = st.x[X_HEAP_LEN]
@@ -23,7 +23,7 @@ def heap_push(st, t, s):
     h[i] = key
 
 
-@njit
+@njit_inline
 def heap_pop(st):
     """(cycle, SIMD) of the smallest entry, removed."""
     h = st.heap
@@ -47,7 +47,7 @@ def heap_pop(st):
     return top >> _SIMD_BITS, top & ((1 << _SIMD_BITS) - 1)
 
 
-@njit
+@njit_inline
 def schedule(st, s, t):
     """Wake SIMD s at its first issue opportunity at or after t, unless it is already due earlier."""
     t += (st.sm[s, S_INDEX] - t) % st.P[P_PERIOD]
@@ -56,7 +56,7 @@ def schedule(st, s, t):
         heap_push(st, t, s)
 
 
-@njit
+@njit_inline
 def log_event(st, kind, cycle, uid, pc, cu, simd):
     i = st.x[X_EV_LEN]
     st.ev[i, 0] = kind

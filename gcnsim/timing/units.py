@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import linecache
-from .jit import njit
+from .jit import njit, njit_inline
 from .layout import (C_EXPORT_FREE, C_LDS_BUSY, C_LDS_FREE, P_EXPORT_CYCLES, P_LDS_LATENCY, P_PERIOD,
                      F_L1_CYCLES_PER_LINE, F_L2_CYCLES_PER_LINE, P_ICACHE_CUS, P_ICACHE_ID, P_ICACHE_MISS,
                      P_L1_LATENCY, P_L2_ID, P_L2_LATENCY, P_L2_SLICES, P_LINE_BYTES, P_SCALAR_CUS, P_SCALAR_ID,
@@ -19,7 +19,7 @@ from .layout import (C_EXPORT_FREE, C_LDS_BUSY, C_LDS_FREE, P_EXPORT_CYCLES, P_L
                      PI_WRITE_BYTES, V_BUSY, V_FREE, V_INSTRUCTIONS, V_L1_BYTES, V_REQUESTED_BYTES)
 
 
-@njit
+@njit_inline
 def pool_transfer(st, pool, t, nbytes):
     """Queue `nbytes` on a memory pool at time t (float); returns when the transfer ends."""
     free = st.pf[pool, PF_FREE]
@@ -30,7 +30,7 @@ def pool_transfer(st, pool, t, nbytes):
     return start + duration
 
 
-@njit
+@njit_inline
 def _l2_slot(st, line, t):
     n = st.P[P_L2_SLICES]
     s = line % n
@@ -40,14 +40,14 @@ def _l2_slot(st, line, t):
     return st.P[P_L2_ID] + s, start
 
 
-@njit
+@njit_inline
 def _write_back(st, evicted, victim_pool, start):
     if evicted:
         st.pi[victim_pool, PI_WRITE_BYTES] += st.P[P_LINE_BYTES]
         pool_transfer(st, victim_pool, start, st.P[P_LINE_BYTES])
 
 
-@njit
+@njit_inline
 def l2_read(st, line, t, pool):
     """A line read at the L2 at time t (an L1 miss): when it is back at the requesting L1."""
     line_bytes = st.P[P_LINE_BYTES]
@@ -62,7 +62,7 @@ def l2_read(st, line, t, pool):
     return end + st.pi[pool, PI_LATENCY] + st.P[P_L2_LATENCY]
 
 
-@njit
+@njit_inline
 def l2_write(st, line, t, pool):
     """A store (or atomic) of one line at the L2: allocates it dirty; returns its acknowledgement time."""
     st.l2_bytes[1] += st.P[P_LINE_BYTES]
@@ -73,7 +73,7 @@ def l2_write(st, line, t, pool):
     return start + st.P[P_L2_LATENCY]
 
 
-@njit
+@njit_inline
 def vmem_busy(st, lanes, bytes_per_lane, nlines):
     """Cycles the CU's vector memory path is occupied by one instruction: max(TA, TD, L1 lines) (streams.py
     computes the same for every recorded access)."""
@@ -83,7 +83,7 @@ def vmem_busy(st, lanes, bytes_per_lane, nlines):
     return max(1, ta, td, l1)
 
 
-@njit
+@njit_inline
 def vmem_issue(st, cu, t, l0, nlines, fresh, lanes, bytes_per_lane, busy, store, pool):
     """One wave's load/store at cycle t: lines st.lines[l0:l0+nlines] (or fresh..fresh+nlines when the trace has
     no addresses). Returns when its data (or ack) is back."""
@@ -113,7 +113,7 @@ def vmem_issue(st, cu, t, l0, nlines, fresh, lanes, bytes_per_lane, busy, store,
     return int(np.ceil(done))
 
 
-@njit
+@njit_inline
 def scalar_latency(st, cu, l0, nlines, line):
     """Latency of one SMEM load (a miss on any of its lines costs the miss latency); nlines < 0: the single
     pseudo-line `line` (no addresses in the trace)."""
@@ -136,7 +136,7 @@ def fetch_delay(st, cu, line):
     return 0 if hit else st.P[P_ICACHE_MISS]
 
 
-@njit
+@njit_inline
 def lds_issue(st, cu, t, cycles):
     """One wave's LDS access taking `cycles` bank cycles (streams.py): when its data is back (lgkmcnt)."""
     st.cu[cu, C_LDS_FREE] = t + cycles
@@ -144,7 +144,7 @@ def lds_issue(st, cu, t, cycles):
     return t + cycles + st.P[P_LDS_LATENCY]
 
 
-@njit
+@njit_inline
 def export_issue(st, cu, t):
     """An export (or GDS-less message path): the CU's export bus for one issue period; done after export_cycles."""
     st.cu[cu, C_EXPORT_FREE] = t + st.P[P_PERIOD]
@@ -162,7 +162,7 @@ def _merge(st):
     st.tlw[0] *= 2
 
 
-@njit
+@njit_inline
 def timeline_add(st, t0, t1, category):
     """Wave-cycles [t0, t1) of a category into fixed-width buckets; the width doubles (pairs merge) when the
     dispatch outgrows the buckets, so no cycle is ever dropped."""

@@ -4,7 +4,7 @@ instruction, and its s_waitcnt counters (vmcnt in order: a ring; lgkmcnt / expcn
 from __future__ import annotations
 
 from .costs import VALU
-from .jit import njit
+from .jit import njit_inline
 from .layout import (C_SALU, ERR_QUEUE, INF, P_PERIOD, QUEUE, S_CU, S_VALU_BUSY, S_VALU_FREE, S_VALU_OWNER, W_ACCT,
                      W_ALU_DONE, W_ALU_PC, W_KIND, W_LINE, W_PC, W_POS, W_READY, W_REASON, W_SIDX, W_VMH, W_VMN,
                      X_ERROR, X_ERROR_WAVE, X_FLOPS)
@@ -14,7 +14,7 @@ from .units import fetch_delay, timeline_add
 WC = WAVE_CATEGORIES
 
 
-@njit
+@njit_inline
 def charge(st, w, t, reason):
     """Charge the wave's cycles [acct, t) to its current reason (and the instruction it waits for); switch."""
     d = t - st.wv[w, W_ACCT]
@@ -27,7 +27,7 @@ def charge(st, w, t, reason):
     st.wv[w, W_REASON] = reason
 
 
-@njit
+@njit_inline
 def wait(st, w, t, reason, until):
     """Block the wave from cycle t until `until` (rounded up to its SIMD's next issue opportunity)."""
     charge(st, w, t, reason)
@@ -39,7 +39,7 @@ def wait(st, w, t, reason, until):
     return st.wv[w, W_READY]
 
 
-@njit
+@njit_inline
 def depends(st, pc, alu_pc):
     """Does instruction pc read a register the wave's last ALU instruction (alu_pc) writes?"""
     if alu_pc < 0:
@@ -50,7 +50,26 @@ def depends(st, pc, alu_pc):
     return False
 
 
-@njit
+# where a wave stands at an issue opportunity (the oldest-first arbitration both issue paths share)
+DUE, NOT_READY, KIND_TAKEN, VALU_BUSY = 0, 1, 2, 3
+
+
+@njit_inline
+def standing(st, w, t, used, valu_free):
+    """Wave w at an issue opportunity at cycle t in which older waves took the instruction kinds `used`:
+    NOT_READY (blocked until st.wv[w, W_READY]), KIND_TAKEN, VALU_BUSY (its VALU op waits for the SIMD's VALU,
+    free at valu_free) or DUE (it issues if its unit, its counters and its ALU operands allow)."""
+    if st.wv[w, W_READY] > t:
+        return NOT_READY
+    k = st.wv[w, W_KIND]
+    if k & used:
+        return KIND_TAKEN
+    if k == VALU and valu_free > t:
+        return VALU_BUSY
+    return DUE
+
+
+@njit_inline
 def advance(st, w):
     """Step the wave to its next instruction."""
     pos = st.wv[w, W_POS] + 1
@@ -63,7 +82,7 @@ def advance(st, w):
     return False
 
 
-@njit
+@njit_inline
 def fetch(st, w, cu, pc, ready, base):
     """The instruction fetch after an issue: the 64-bit fetch-block penalty and, on a jump to a code line no
     wave of the CU group fetched yet, the instruction-cache miss. Returns the wave's next ready cycle."""
@@ -84,7 +103,7 @@ def fetch(st, w, cu, pc, ready, base):
     return ready
 
 
-@njit
+@njit_inline
 def alu(st, w, s, pc, t, k):
     """VALU (k == VALU) or SALU result bookkeeping at issue."""
     if k == VALU:
@@ -104,19 +123,19 @@ def alu(st, w, s, pc, t, k):
 
 # --- counters (vmcnt in order: a ring; lgkmcnt / expcnt: unordered small lists) ---
 
-@njit
+@njit_inline
 def vm_prune(st, w, t):
     while st.wv[w, W_VMN] and st.vmq[w, st.wv[w, W_VMH]] <= t:
         st.wv[w, W_VMH] = (st.wv[w, W_VMH] + 1) % QUEUE
         st.wv[w, W_VMN] -= 1
 
 
-@njit
+@njit_inline
 def vm_at(st, w, i):
     return st.vmq[w, (st.wv[w, W_VMH] + i) % QUEUE]
 
 
-@njit
+@njit_inline
 def prune(q, w, n, t):
     """Keep the entries > t of q[w, :n] (in order); returns the new count."""
     j = 0
@@ -127,7 +146,7 @@ def prune(q, w, n, t):
     return j
 
 
-@njit
+@njit_inline
 def kth(q, w, n, k):
     """The k-th smallest (0-based) of q[w, :n], found in place (n is at most QUEUE, and the loop allocates nothing):
     the entry with fewer than k+1 entries below it and at least k+1 at or below it."""
@@ -145,7 +164,7 @@ def kth(q, w, n, k):
     return q[w, 0]
 
 
-@njit
+@njit_inline
 def push(st, q, w, col, value, t):
     n = st.wv[w, col]
     if n >= QUEUE:
