@@ -15,7 +15,7 @@ from ..paths import cache_dir
 
 # the modules with compiled functions, and those whose constants they freeze (a new compiled module goes here)
 COMPILED_MODULES = ("jit", "layout", "linecache", "units", "wave", "issue", "batch", "core", "placement", "schedule",
-                    "costs", "result")
+                    "costs", "result", "streams", "lds")
 
 
 def _source_digest() -> str:

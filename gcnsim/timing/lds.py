@@ -1,65 +1,85 @@
 """LDS of one CU: banks x bank_bytes; a wave's access is processed `banks` lanes at a time (a half-wave with 32
 banks). Within a group of lanes, the cycles are the largest number of distinct dwords that map to one bank (lanes
-reading the same dword are served by one broadcast). A conflict-free ds_read_b32 of a wave64 takes 2 cycles."""
+reading the same dword are served by one broadcast). A conflict-free ds_read_b32 of a wave64 takes 2 cycles.
+The cycles of every LDS access of a trace are computed once, compiled, when its streams are built (streams.py);
+the LDS unit itself (busy-until, latency) is units.lds_issue."""
 from __future__ import annotations
 
 import numpy as np
 
 from ..emu.trace import MemoryAccess
+from ..emu.trace_columns import SPACES, from_mappings
+from .jit import njit
+
+_LDS = SPACES.index("lds")
+_GROUP_SHIFT = 40                  # a (lane group, dword) pair as one key: group << 40 | dword
+
+
+@njit
+def insert_distinct(buf, n, value):
+    """Insert `value` into the ascending distinct buf[:n] in place (nothing if it is there); returns the new
+    length. Lanes mostly come in address order, so this is usually an append (used for LDS dwords and for the
+    cache lines of a vector access, streams.py)."""
+    j = n
+    while j > 0 and buf[j - 1] > value:
+        j -= 1
+    if j > 0 and buf[j - 1] == value:
+        return n
+    for i in range(n, j, -1):
+        buf[i] = buf[i - 1]
+    buf[j] = value
+    return n + 1
+
+
+@njit
+def _bank_cycles(lane_start, addresses, lanes, bytes_per_lane, is_lds, banks, bank_bytes, scratch, per_bank, out):
+    """out[r]: the bank cycles of row r if is_lds[r] (else 0): per group of `banks` lanes the most distinct
+    dwords on one bank, summed over the groups (at least 1)."""
+    for r in range(lane_start.size - 1):
+        out[r] = 0
+        if not is_lds[r]:
+            continue
+        dwords = max(1, -(-bytes_per_lane[r] // bank_bytes))
+        n = 0
+        for i in range(lane_start[r], lane_start[r + 1]):
+            word = np.int64(addresses[i]) // bank_bytes
+            for d in range(dwords):
+                n = insert_distinct(scratch, n, (np.int64(lanes[i]) // banks << _GROUP_SHIFT) + word + d)
+        if n == 0:
+            out[r] = 1
+            continue
+        groups = (scratch[n - 1] >> _GROUP_SHIFT) + 1
+        for j in range(groups * banks):
+            per_bank[j] = 0
+        for j in range(n):
+            key = scratch[j]
+            per_bank[(key >> _GROUP_SHIFT) * banks + (key & ((1 << _GROUP_SHIFT) - 1)) % banks] += 1
+        total = 0
+        for g in range(groups):
+            most = 0
+            for b in range(banks):
+                most = max(most, per_bank[g * banks + b])
+            total += most
+        out[r] = max(1, total)
+
+
+def bank_cycles_of_rows(columns, banks: int, bank_bytes: int, lds_only: bool = True) -> np.ndarray:
+    """The bank cycles of every row of access columns (0 for the rows that are not LDS accesses, unless
+    lds_only is False)."""
+    rows = columns.rows
+    out = np.zeros(rows, np.int64)
+    if not rows:
+        return out
+    is_lds = columns.space == _LDS if lds_only else np.ones(rows, np.bool_)
+    widest = int(np.diff(columns.lane_start).max())
+    dwords = max(1, -(-int(columns.bytes_per_lane[is_lds].max(initial=1)) // bank_bytes))
+    groups = int(columns.lanes.max(initial=0)) // banks + 1
+    _bank_cycles(columns.lane_start.astype(np.int64, copy=False), columns.addresses, columns.lanes,
+                 columns.bytes_per_lane.astype(np.int64, copy=False), is_lds, banks, bank_bytes,
+                 np.zeros(widest * dwords + 1, np.int64), np.zeros(groups * banks, np.int64), out)
+    return out
 
 
 def bank_cycles(access: MemoryAccess, banks: int, bank_bytes: int) -> int:
-    """Cycles the LDS needs for this access, from its real per-lane byte offsets: per group of `banks` lanes the
-    most distinct dwords on one bank, summed over the groups."""
-    addresses = np.asarray(access.addresses, dtype=np.int64)
-    if addresses.size == 0:
-        return 1
-    group = np.asarray(access.lanes, dtype=np.int64) // banks
-    dwords_per_lane = max(1, -(-access.bytes_per_lane // bank_bytes))
-    words = addresses // bank_bytes
-    if dwords_per_lane > 1:
-        words = (words[:, None] + np.arange(dwords_per_lane)[None, :]).ravel()
-        group = np.repeat(group, dwords_per_lane)
-    # distinct (group, dword) pairs, then how many fall on each (group, bank)
-    pairs = np.unique(group * (1 << 40) + words)
-    per_bank = np.bincount((pairs >> 40) * banks + (pairs & ((1 << 40) - 1)) % banks)
-    per_group = per_bank.reshape(-1, banks).max(axis=1) if per_bank.size % banks == 0 else \
-        np.pad(per_bank, (0, -per_bank.size % banks)).reshape(-1, banks).max(axis=1)
-    return max(1, int(per_group.sum()))
-
-
-class LocalDataShare:
-    __slots__ = ("free_at", "busy_cycles", "banks", "bank_bytes", "latency", "conflict_cycles", "instructions",
-                 "_memo")
-
-    def __init__(self, spec):
-        self.free_at = 0
-        self.busy_cycles = 0
-        self.banks = spec.lds_banks
-        self.bank_bytes = spec.lds_bank_bytes
-        self.latency = spec.lds_latency_cycles
-        self.conflict_cycles = 0   # cycles beyond the conflict-free minimum
-        self.instructions = 0
-        self._memo: dict[int, tuple[int, int]] = {}
-
-    def cycles_for(self, access: MemoryAccess | None, lanes: int) -> tuple[int, int]:
-        """(cycles, conflict-free cycles) of one access; memoised per access record."""
-        ideal = max(1, -(-lanes // self.banks))
-        if access is None:
-            return ideal, ideal
-        key = id(access)
-        found = self._memo.get(key)
-        if found is None:
-            dwords = max(1, -(-access.bytes_per_lane // self.bank_bytes))
-            found = (bank_cycles(access, self.banks, self.bank_bytes), max(1, -(-lanes * dwords // self.banks)))
-            self._memo[key] = found
-        return found
-
-    def issue(self, t: int, access: MemoryAccess | None, lanes: int) -> int:
-        """Issue at t (unit free); return when the data is back (lgkmcnt decrements)."""
-        cycles, ideal = self.cycles_for(access, lanes)
-        self.free_at = t + cycles
-        self.busy_cycles += cycles
-        self.conflict_cycles += cycles - min(cycles, ideal)
-        self.instructions += 1
-        return t + cycles + self.latency
+    """Cycles the LDS needs for one access, from its real per-lane byte offsets."""
+    return int(bank_cycles_of_rows(from_mappings([{0: access}]), banks, bank_bytes, lds_only=False)[0])

@@ -1,7 +1,7 @@
 """Per-wave instruction streams as flat arrays, built once per trace: the executed pcs and EXEC counts of every
-wave back to back, and one record per memory access with what the core needs — the distinct cache lines it
-touches (coalesced, vectorised over many accesses at once), its bytes per lane, the memory pool of its buffer, its
-vector-memory busy cycles and its LDS bank cycles. Spec-independent parts are cached per trace (a sensitivity sweep
+wave back to back, and one record per memory access (a row of the trace's access columns, emu/trace_columns.py)
+with what the core needs — the distinct cache lines it touches (coalesced by a compiled pass over the rows), its
+bytes per lane, the memory pool of its buffer, its vector-memory busy cycles and its LDS bank cycles. Spec-independent parts are cached per trace (a sensitivity sweep
 re-times the same traces under many specs); the spec-dependent costs are cheap numpy over the records."""
 from __future__ import annotations
 
@@ -11,10 +11,11 @@ from collections import namedtuple
 import numpy as np
 
 from ..emu.trace import DispatchTrace
-from .lds import bank_cycles
+from ..emu.trace_columns import access_columns
+from .jit import njit
+from .lds import bank_cycles_of_rows, insert_distinct
 
 Streams = namedtuple("Streams", "pcs execs w_start rec_start rec_pos m_l0 m_nl m_bpl m_pool m_busy m_lds lines")
-_CHUNK = 4096                              # accesses coalesced per numpy step (bounds the temporary memory)
 _RAW: dict[int, dict] = {}                 # id(trace) -> its spec-independent arrays (dropped with the trace)
 
 
@@ -26,72 +27,67 @@ def _raw(trace: DispatchTrace) -> dict:
     waves = trace.waves
     w_start = np.zeros(len(waves) + 1, np.int64)
     w_start[1:] = np.cumsum([w.pcs.size for w in waves])
-    rec_start = np.zeros(len(waves) + 1, np.int64)
-    rec_pos, accesses, buffers = [], [], {}
-    for i, wave in enumerate(waves):
-        items = sorted(wave.memory.items())
-        rec_start[i + 1] = rec_start[i] + len(items)
-        for pos, access in items:
-            rec_pos.append(pos)
-            accesses.append(access)
-    names = sorted({a.buffer for a in accesses})
-    index = {name: i for i, name in enumerate(names)}
+    columns = access_columns(trace)
     raw = {
         "pcs": np.concatenate([w.pcs for w in waves]).astype(np.int32) if waves else np.zeros(0, np.int32),
         "execs": np.concatenate([w.exec_counts for w in waves]).astype(np.int64) if waves else np.zeros(0, np.int64),
-        "w_start": w_start, "rec_start": rec_start, "rec_pos": np.asarray(rec_pos, np.int64),
-        "accesses": accesses, "bpl": np.asarray([a.bytes_per_lane for a in accesses], np.int64),
-        "buffer": np.asarray([index[a.buffer] for a in accesses], np.int64), "buffer_names": names,
-        "lines": {}, "lds": {},
+        "w_start": w_start, "rec_start": columns.wave_start, "rec_pos": columns.position, "columns": columns,
+        "bpl": columns.bytes_per_lane, "buffer": columns.buffer.astype(np.int64),
+        "buffer_names": columns.buffer_names, "lines": {}, "lds": {},
     }
-    del buffers
     _RAW[key] = raw
     weakref.finalize(trace, _RAW.pop, key, None)
     return raw
 
 
-def coalesce_many(accesses, line_bytes: int) -> tuple[np.ndarray, np.ndarray]:
-    """(first line index, line count) per access and the flat ascending distinct lines each access's active
-    lanes touch (first and last byte of every lane)."""
+@njit
+def _coalesce(lane_start, addresses, span, shift, scratch, counts, out):
+    """Per row r, the ascending distinct lines (byte >> shift) of the first and the last byte of its lanes
+    (addresses[lane_start[r]:lane_start[r + 1]], each span[r] bytes further): their count into counts[r] and, when
+    out is not empty, the lines into out, rows back to back."""
+    total = 0
+    for r in range(lane_start.size - 1):
+        n = 0
+        for i in range(lane_start[r], lane_start[r + 1]):
+            n = insert_distinct(scratch, n, np.int64(addresses[i] >> shift))
+            n = insert_distinct(scratch, n, np.int64((addresses[i] + span[r]) >> shift))
+        if out.size:
+            for j in range(n):
+                out[total + j] = scratch[j]
+        counts[r] = n
+        total += n
+    return total
+
+
+def coalesce_columns(columns, line_bytes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(first line index, line count) per access row and the flat ascending distinct lines each row's active lanes
+    touch (first and last byte of every lane), rows back to back."""
     shift = np.uint64(line_bytes.bit_length() - 1)
-    counts = np.zeros(len(accesses), np.int64)
-    parts = []
-    for c0 in range(0, len(accesses), _CHUNK):
-        chunk = accesses[c0:c0 + _CHUNK]
-        sizes = np.asarray([a.addresses.size for a in chunk], np.int64)
-        if not sizes.sum():
-            continue
-        addr = np.concatenate([np.asarray(a.addresses).astype(np.uint64, copy=False) for a in chunk])
-        span = np.asarray([max(1, a.bytes_per_lane) - 1 for a in chunk], np.uint64)
-        seg = np.repeat(np.arange(len(chunk), dtype=np.int64), sizes)
-        lo = (addr >> shift).astype(np.int64)
-        hi = ((addr + span[seg]) >> shift).astype(np.int64)
-        seg2, lines = np.concatenate((seg, seg)), np.concatenate((lo, hi))
-        order = np.lexsort((lines, seg2))
-        seg2, lines = seg2[order], lines[order]
-        keep = np.ones(lines.size, bool)
-        keep[1:] = (lines[1:] != lines[:-1]) | (seg2[1:] != seg2[:-1])
-        seg2, lines = seg2[keep], lines[keep]
-        counts[c0:c0 + len(chunk)] = np.bincount(seg2, minlength=len(chunk))
-        parts.append(lines)
-    first = np.zeros(len(accesses), np.int64)
-    if len(accesses):
+    rows = columns.rows
+    span = (np.maximum(1, columns.bytes_per_lane) - 1).astype(np.uint64)
+    widest = int(np.diff(columns.lane_start).max()) if rows else 0
+    scratch = np.zeros(2 * widest + 1, np.int64)
+    counts = np.zeros(rows, np.int64)
+    lane_start = columns.lane_start.astype(np.int64, copy=False)
+    total = _coalesce(lane_start, columns.addresses, span, shift, scratch, counts, np.zeros(0, np.int64))
+    flat = np.zeros(total, np.int64)
+    _coalesce(lane_start, columns.addresses, span, shift, scratch, counts, flat)
+    first = np.zeros(rows, np.int64)
+    if rows:
         first[1:] = np.cumsum(counts)[:-1]
-    flat = np.concatenate(parts) if parts else np.zeros(0, np.int64)
     return first, counts, flat
 
 
 def _lines(raw: dict, line_bytes: int):
     if line_bytes not in raw["lines"]:
-        raw["lines"][line_bytes] = coalesce_many(raw["accesses"], line_bytes)
+        raw["lines"][line_bytes] = coalesce_columns(raw["columns"], line_bytes)
     return raw["lines"][line_bytes]
 
 
 def _lds_cycles(raw: dict, banks: int, bank_bytes: int) -> np.ndarray:
     key = (banks, bank_bytes)
     if key not in raw["lds"]:
-        raw["lds"][key] = np.asarray([bank_cycles(a, banks, bank_bytes) if a.space == "lds" else 0
-                                      for a in raw["accesses"]], np.int64)
+        raw["lds"][key] = bank_cycles_of_rows(raw["columns"], banks, bank_bytes)
     return raw["lds"][key]
 
 

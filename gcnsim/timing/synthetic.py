@@ -11,11 +11,13 @@ A pattern may also be a callable (inst, global lane ids) -> uint64 addresses."""
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
 from ..emu.trace import DispatchTrace, MemoryAccess, WaveTrace
+from ..emu.trace_columns import WaveAccesses, from_mappings
 from ..isa.instruction import Instruction, Program
 
 _SIZES = (("dwordx4", 16), ("dwordx3", 12), ("dwordx2", 8), ("dword", 4), ("short", 2), ("byte", 1),
@@ -71,7 +73,7 @@ def synthetic_trace(program: Program, *, global_size: int, local_size: int, wave
     mem_positions = [(pos, program.instructions[pc]) for pos, pc in enumerate(stream)
                      if program.instructions[pc].unit in _MEMORY_UNITS]
     bases = {pc: (pc + 1) << 32 for pc in {inst.index for _, inst in mem_positions}}
-    waves = []
+    waves, memories = [], []
     for g in range(groups):
         for w in range(waves_per_group):
             first_local = w * wave_size
@@ -91,8 +93,11 @@ def synthetic_trace(program: Program, *, global_size: int, local_size: int, wave
                 memory[pos] = MemoryAccess(addresses=addresses, lanes=(lanes_ids % wave_size).astype(np.uint8),
                                            bytes_per_lane=size, space=_space(inst),
                                            buffer=f"buf{inst.index}" if inst.unit not in ("lds", "smem") else "")
+            memories.append(memory)
             waves.append(WaveTrace(workgroup=(g, 0, 0), wave_in_group=w, pcs=stream,
-                                   exec_counts=np.full(stream.size, active, dtype=np.uint8), memory=memory))
+                                   exec_counts=np.full(stream.size, active, dtype=np.uint8)))
+    columns = from_mappings(memories)          # recorded as the emulator records them (emu/trace_columns.py)
+    waves = [replace(wave, memory=WaveAccesses(columns, i)) for i, wave in enumerate(waves)]
     buffers = {f"buf{pc}": "main" for pc in bases}
     buffers.update(placement or {})
     return DispatchTrace(kernel=program.kernel, global_size=(global_size,), local_size=(local_size,),
