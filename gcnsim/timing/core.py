@@ -63,7 +63,7 @@ def _blocked(st, w, cu, pc, k, op, t):
     return 0
 
 
-@njit
+@njit_inline
 def _waitcnt(st, w, pc, t):
     vm_prune(st, w, t)
     n, limit = st.wv[w, W_VMN], st.c_vmcnt[pc]

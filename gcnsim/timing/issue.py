@@ -4,12 +4,12 @@ fetch, step the wave; barriers."""
 from __future__ import annotations
 
 from .costs import (OP_BARRIER, OP_ENDPGM, OP_EXPORT, OP_GDS, OP_LDS, OP_MESSAGE, OP_NOP, OP_SALU, OP_SLEEP, OP_SMEM,
-                    OP_VATOMIC, OP_VSTORE, SCALAR, VALU)
+                    OP_VALU, OP_VATOMIC, OP_VSTORE, SCALAR, VALU)
 from .jit import njit, njit_inline
 from .layout import (C_SALU, ERR_QUEUE, ERR_STREAM_END, EV_ISSUE, G_LIVE, G_NARR, G_SIZE, INF, P_BARRIER_CYCLES,
-                     P_LDS_BANKS, P_LDS_LATENCY, P_LINE_BYTES, P_LOG, P_PERIOD, QUEUE, W_ACCT,
-                     W_END, W_EXN, W_GROUP, W_LGN, W_POS, W_READY, W_REASON, W_REC, W_SIDX, W_SIMD, W_UID, W_VMH,
-                     W_VMN, X_ERROR, X_ERROR_WAVE, X_FRESH, X_LDS_BYTES)
+                     P_LDS_BANKS, P_LDS_LATENCY, P_LINE_BYTES, P_LOG, P_PERIOD, QUEUE, W_ACCT, W_END, W_EXN,
+                     W_GROUP, W_LGN, W_PC, W_POS, W_READY, W_REASON, W_REC, W_SIDX, W_SIMD, W_UID, W_VMH, W_VMN,
+                     X_ERROR, X_ERROR_WAVE, X_FRESH, X_LDS_BYTES)
 from .result import BARRIER, CONFLICT, ISSUED, SLEEP, WAVE_CATEGORIES
 from .schedule import log_event, schedule
 from .units import export_issue, lds_issue, scalar_latency, timeline_add, vmem_busy, vmem_issue
@@ -63,14 +63,12 @@ def memory_op(st, w, cu, pc, op, t, pos):
 
 
 @njit
-def issue_other(st, w, s, cu, pc, op, t):
-    """Everything but VALU; returns the wave's cadence (cycles until it may issue again)."""
-    period = st.P[P_PERIOD]
+def unit_op(st, w, cu, op, t):
+    """An instruction that drives a unit other than the ALUs (SMEM, vector memory, LDS, GDS, export, messages)
+    and queues its completion on the wave's counters."""
     pos = st.wv[w, W_POS]
-    if op == OP_SALU:
-        alu(st, w, s, pc, t, SCALAR)
-    elif op <= OP_VATOMIC:          # SMEM and vector memory
-        memory_op(st, w, cu, pc, op, t, pos)
+    if op <= OP_VATOMIC:            # SMEM and vector memory
+        memory_op(st, w, cu, st.wv[w, W_PC], op, t, pos)
     elif op == OP_LDS:
         rec = record(st, w, pos)
         lanes = st.execs[st.w_start[w] + pos]
@@ -84,9 +82,6 @@ def issue_other(st, w, s, cu, pc, op, t):
         push(st, st.lgq, w, W_LGN, t + st.P[P_LDS_LATENCY], t)
     elif op == OP_EXPORT:
         push(st, st.exq, w, W_EXN, export_issue(st, cu, t), t)
-    elif op == OP_NOP or op == OP_SLEEP:
-        return max(period, st.c_wait[pc])
-    return period
 
 
 @njit_inline
@@ -101,11 +96,15 @@ def issue(st, w, s, cu, pc, op, t):
         if r != ISSUED:
             timeline_add(st, st.wv[w, W_ACCT], t, r)
     st.issues[pc] += 1
-    cadence = period
-    if op == 0:
+    cadence = period                            # cycles until the wave may issue again
+    if op == OP_VALU:
         alu(st, w, s, pc, t, VALU)
-    else:
-        cadence = issue_other(st, w, s, cu, pc, op, t)
+    elif op == OP_SALU:
+        alu(st, w, s, pc, t, SCALAR)
+    elif op <= OP_EXPORT or op == OP_MESSAGE:   # a call: the ALU-only issue path stays small
+        unit_op(st, w, cu, op, t)
+    elif op == OP_NOP or op == OP_SLEEP:
+        cadence = max(period, st.c_wait[pc])
     st.inst_cycles[base] += period
     ready = t + cadence
     if cadence > period:

@@ -47,6 +47,6 @@ def njit_inline(fn):
     """njit, inlined into every compiled caller (numba IR inlining). A call between compiled functions passes the
     state record flattened, every field of each of its ~70 arrays as one argument (~600 words per call, measured
     ~170 ns); the small and the per-instruction functions are therefore inlined and only the big, rarer pieces
-    stay calls (issue_other, valu_run, _waitcnt, _wave_done, barriers, placement, fetch_delay). Inlining the
+    stay calls (issue.unit_op, valu_run, _wave_done, barriers, placement, fetch_delay). Inlining the
     whole tree into its two issue paths made the JIT warm-up several minutes."""
     return numba.njit(cache=True, _nrt=False, inline="always")(fn)

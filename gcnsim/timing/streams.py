@@ -1,8 +1,9 @@
 """Per-wave instruction streams as flat arrays, built once per trace: the executed pcs and EXEC counts of every
 wave back to back, and one record per memory access (a row of the trace's access columns, emu/trace_columns.py)
 with what the core needs — the distinct cache lines it touches (coalesced by a compiled pass over the rows), its
-bytes per lane, the memory pool of its buffer, its vector-memory busy cycles and its LDS bank cycles. Spec-independent parts are cached per trace (a sensitivity sweep
-re-times the same traces under many specs); the spec-dependent costs are cheap numpy over the records."""
+bytes per lane, the memory pool of its buffer, its vector-memory busy cycles and its LDS bank cycles.
+Spec-independent parts are cached per trace (a sensitivity sweep re-times the same traces under many specs); the
+spec-dependent costs are cheap numpy over the records."""
 from __future__ import annotations
 
 import weakref
