@@ -32,3 +32,17 @@ def test_quiet_flag_on_every_command(run_cli):
     assert code == 0 and progress.QUIET
     run_cli(["targets"])
     assert not progress.QUIET
+
+
+def test_a_long_job_still_gets_heartbeat_lines_and_none_after_the_end():
+    import time as real_time
+    out = io.StringIO()
+    update = progress._lines("sweep", stream=out, heartbeat_s=0.05)
+    update(0, 2)
+    real_time.sleep(0.5)                     # nothing finishes: the timer repeats the counts
+    beats = out.getvalue().splitlines()
+    assert len(beats) >= 2 and all(l.startswith("sweep: 0/2 done, 2 remaining") for l in beats)
+    update(2, 2)
+    ended = len(out.getvalue().splitlines())
+    real_time.sleep(0.2)
+    assert len(out.getvalue().splitlines()) == ended and out.getvalue().splitlines()[-1].startswith("sweep: 2/2")

@@ -28,7 +28,7 @@ def test_outcomes_in_job_order_with_the_failure_named(executor):
     assert isinstance(failure, JobError) and failure.index == 1 and failure.job == 3
     assert isinstance(failure.error, BadInput) and "job input 3 is bad" in failure.describe()
     assert "square_or_fail" in failure.traceback
-    assert seen == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    assert seen == [(0, 4), (1, 4), (2, 4), (3, 4), (4, 4)]
 
 
 @pytest.mark.parametrize("executor", BACKENDS, ids=lambda e: f"{e.name}")

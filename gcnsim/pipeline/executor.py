@@ -4,7 +4,7 @@
 (the key of a job is its index), identical whatever the backend: the result of `fn`, or a `JobError` naming the
 job's inputs when `fn` raised. A failing job never stops the others. `executor.results(...)` is `map` that, once
 every job ran, re-raises the first failed job's error (in job order), as serial code would. `progress(done, total)`
-is called after each finished job.
+is called once before the first job (done = 0) and after each finished job.
 
 A backend is one small class: `_run(fn, jobs)` yields `run_job(fn, index, job)` for every job, in any order. Serial
 and a process pool are here; a distributed backend is the same few lines, e.g. with Dask:
@@ -71,6 +71,8 @@ class Executor:
         """One outcome per job, in job order: fn(job), or a JobError when it raised."""
         jobs = list(jobs)
         outcomes: list[Any] = [None] * len(jobs)
+        if progress and jobs:
+            progress(0, len(jobs))          # the clock starts with the work, and a log says what is coming
         for done, (index, outcome) in enumerate(self._run(fn, jobs), start=1):
             outcomes[index] = outcome
             if progress:
@@ -98,21 +100,43 @@ class SerialExecutor(Executor):
 
 class ProcessExecutor(Executor):
     """A local process pool. `start_method` "spawn" (the default) gives every worker fresh state (its own PoCL
-    context); "fork" starts faster where the parent holds no such state."""
+    context); "fork" starts faster where the parent holds no such state. Used as a context manager, the pool (and
+    what its workers loaded: numba's compiled core, PoCL) lives across `map` calls; otherwise each call starts
+    its own."""
     name = "processes"
 
     def __init__(self, processes: int, start_method: str = "spawn"):
         self.processes = max(1, processes)
         self.start_method = start_method
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _new_pool(self, jobs: int) -> ProcessPoolExecutor:
+        context = multiprocessing.get_context(self.start_method)
+        return ProcessPoolExecutor(max_workers=min(self.processes, jobs), mp_context=context)
+
+    def __enter__(self) -> "ProcessExecutor":
+        self._pool = self._new_pool(self.processes)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
 
     def _run(self, fn, jobs) -> Iterator[tuple[int, Any]]:
         if not jobs:
             return
-        context = multiprocessing.get_context(self.start_method)
-        with ProcessPoolExecutor(max_workers=min(self.processes, len(jobs)), mp_context=context) as pool:
-            futures = [pool.submit(run_job, fn, index, job) for index, job in enumerate(jobs)]
-            for future in as_completed(futures):
-                yield future.result()
+        if self._pool is not None:
+            yield from self._submit(self._pool, fn, jobs)
+            return
+        with self._new_pool(len(jobs)) as pool:
+            yield from self._submit(pool, fn, jobs)
+
+    @staticmethod
+    def _submit(pool, fn, jobs) -> Iterator[tuple[int, Any]]:
+        futures = [pool.submit(run_job, fn, index, job) for index, job in enumerate(jobs)]
+        for future in as_completed(futures):
+            yield future.result()
 
 
 def local_executor(processes: int | None, jobs: int, start_method: str = "spawn") -> Executor:
