@@ -82,10 +82,12 @@ def _validate(chosen) -> None:
 
 def measure_gate_set(chosen, jobs: int | None):
     from effects.runner import effect_ref
-    from ..api import measure_kernel, measure_many
+    from ..api import measure_kernel
     from ..launchfile import launch_defines, load_launch
+    from ..pipeline.cached import measure_many_cached
     work = [(effect_ref(e.name, e.variant, chosen.size), list(e.targets)) for e in chosen.effects]
-    rows = [r for m in measure_many(work, processes=jobs, progress=counter("gate effects")) for r in m.passes]
+    measured, _ = measure_many_cached(work, processes=jobs, progress=counter("gate effects"))  # every CU
+    rows = [r for m in measured for r in m.passes]
     for entry in chosen.kernels:
         launch = load_launch(entry.launch)
         defines = {**launch_defines(entry.launch), **dict(entry.defines)}     # the config's win

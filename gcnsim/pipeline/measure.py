@@ -6,7 +6,6 @@ from __future__ import annotations
 from typing import Any, Callable, Mapping, Sequence
 
 from ..compile.kernel import CompiledKernel
-from ..emu import emulate
 from ..launch import Launch
 from ..targets import with_overrides
 from ..timing import simulate_sequence
@@ -125,7 +124,7 @@ def totals_under_overrides(effect: EffectRef, target, overrides: Sequence[Mappin
     items, names = [], []
     for p, kernel in compile_passes(effect, target):
         program = parse(kernel, target)
-        items.append((emulate(kernel, p.launch, program).trace, program, kernel))
+        items.append((emulate_launch(kernel, program, p.launch).trace, program, kernel))   # shared with measure_effect
         names.append(p.name)
     return [simulate_sequence(items, with_overrides(target, dict(o)), names=names).total_ms for o in overrides]
 
