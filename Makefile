@@ -11,7 +11,7 @@ test: setup
 	$(PY) -m pytest -n $(JOBS) tests
 
 report: setup
-	.venv/bin/gcnsim report --out reports
+	.venv/bin/gcnsim report --out reports --jobs $(JOBS)
 
 bench: setup
 	$(PY) benchmarks/run.py

@@ -5,7 +5,7 @@ view (gcnsim/report/effect_sections.py) renders the verdicts."""
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -29,10 +29,23 @@ class Lesson:
 
 @dataclass(frozen=True)
 class Flip:
+    """A guessed figure moved by `factor` changed the winner at the sweep's (small) size; `full_*_ms` are the same
+    move re-timed at full size (None until confirmed there)."""
     parameter: str
     factor: float
     faster_ms: float
     slower_ms: float
+    full_faster_ms: float | None = None
+    full_slower_ms: float | None = None
+    overrides: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    def holds_at_full(self, unmoved: tuple[float | None, float | None]) -> bool | None:
+        """Does the move also change the winner at full size? `unmoved`: the (faster, slower) full-size ms on the
+        sweep's target without it. None when not re-timed."""
+        fast, slow = unmoved
+        if None in (self.full_faster_ms, self.full_slower_ms, fast, slow):
+            return None
+        return (self.full_faster_ms < self.full_slower_ms) != (fast < slow)
 
 
 @dataclass(frozen=True)
@@ -63,27 +76,18 @@ def load_lessons(path: Path = LESSONS_FILE) -> list[Lesson]:
 
 
 def guess_overrides(target) -> list[tuple[str, float, dict[str, Any]]]:
-    """(group, factor, overrides): the guessed figures of one target-file section (latency.*, l2.*, dispatch.*,
-    ...) moved together by each factor; figures marked informational (the model reads none) are left alone.
-    Sections move as one so the sweep stays affordable (2 runs per section instead of per figure); a flip names
-    the section and its figures. Integers stay integers (>= 1)."""
+    """(figure, factor, overrides): every figure the target files mark as a guess, moved on its own by each factor
+    (a flip names the one figure that caused it); figures marked informational (the model reads none) are left
+    alone. Integers stay integers (>= 1)."""
     flat = flat_target_config(target)
-    groups: dict[str, list[str]] = {}
-    for name in target.guesses():
-        if name in target.informational:      # kept for the record, read by nothing: moving it would move nothing
-            continue
-        value = flat.get(name)
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            groups.setdefault(name.split(".")[0] if "." in name else name, []).append(name)
     out = []
-    for section, names in groups.items():
-        label = f"{section} ({', '.join(n.split('.')[-1] for n in names)})" if "." in names[0] else section
+    for name in target.guesses():
+        value = flat.get(name)
+        if name in target.informational or not isinstance(value, (int, float)) or isinstance(value, bool):
+            continue                          # informational: kept for the record, read by nothing
         for factor in SENSITIVITY_FACTORS:
-            moved = {}
-            for name in names:
-                value = flat[name] * factor
-                moved[name] = max(1, round(value)) if isinstance(flat[name], int) else value
-            out.append((label, factor, moved))
+            moved = value * factor
+            out.append((name, factor, {name: max(1, round(moved)) if isinstance(value, int) else moved}))
     return out
 
 
@@ -119,8 +123,35 @@ def verdicts(lessons: Sequence[Lesson], totals: Mapping[tuple[str, str, str], fl
         flips = []
         if fast and slow:
             base = fast[0] < slow[0]
-            for (name, factor, _), f_ms, s_ms in zip(moves, fast[1:], slow[1:]):
+            for (name, factor, overrides), f_ms, s_ms in zip(moves, fast[1:], slow[1:]):
                 if (f_ms < s_ms) != base:
-                    flips.append(Flip(name, factor, f_ms, s_ms))
+                    flips.append(Flip(name, factor, f_ms, s_ms, overrides=overrides))
         out.append(LessonVerdict(lesson, ms, tuple(flips), target.name, len(moves) if fast and slow else 0))
     return out
+
+
+def flip_jobs(found: Sequence[LessonVerdict], canonical=_same) -> list[tuple[str, str, list[dict[str, Any]]]]:
+    """(effect, variant, [overrides, ...]): what re-times every flip at full size on the sweep's target, one job per
+    distinct variant (emulated once, timed once per move)."""
+    jobs: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for verdict in found:
+        lesson = verdict.lesson
+        for flip in verdict.flips:
+            for variant in (lesson.faster, lesson.slower):
+                moves = jobs.setdefault((lesson.effect, canonical(lesson.effect, variant)), [])
+                if dict(flip.overrides) not in moves:
+                    moves.append(dict(flip.overrides))
+    return [(effect, variant, moves) for (effect, variant), moves in jobs.items()]
+
+
+def confirm_flips(found: Sequence[LessonVerdict], jobs: Sequence[tuple], totals: Sequence[Sequence[float]],
+                  canonical=_same) -> list[LessonVerdict]:
+    """The verdicts with every flip's full-size ms filled in from flip_jobs' totals (in job order)."""
+    by_move = {(effect, variant, repr(sorted(o.items()))): total
+               for (effect, variant, moves), job_totals in zip(jobs, totals) for o, total in zip(moves, job_totals)}
+
+    def full(lesson, variant, flip):
+        return by_move.get((lesson.effect, canonical(lesson.effect, variant), repr(sorted(flip.overrides.items()))))
+    return [replace(v, flips=tuple(replace(f, full_faster_ms=full(v.lesson, v.lesson.faster, f),
+                                           full_slower_ms=full(v.lesson, v.lesson.slower, f)) for f in v.flips))
+            for v in found]

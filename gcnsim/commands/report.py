@@ -15,8 +15,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--sensitivity-size", default="small",
                         help="scene size of the +-50%% guess sweep (default: small; it re-times each pair 37 times)")
     parser.add_argument("--cu-sample", type=int, default=2, metavar="K",
-                        help="full-size timings simulate K CUs with a proportional L2/DRAM share (default 2; "
-                             "0 = every CU, slower); the review checks one effect against a full run")
+                        help="the default variants on targets no gate or lesson reads (ps4-pro, xb1x) simulate K CUs "
+                             "with a proportional L2/DRAM share (default 2; 0 = every CU); the review prints the "
+                             "check. Gate and lesson numbers always simulate every CU")
     parser.add_argument("--static-only", action="store_true",
                         help="occupancy and PoCL images only: no emulation, timing or lessons")
 
@@ -46,9 +47,23 @@ def run(args) -> int:
     options = ReviewOptions(out_dir=out, targets=targets, jobs=args.jobs, size=args.size,
                             sensitivity_size=args.sensitivity_size, timing=not args.static_only,
                             cu_sample=args.cu_sample or None)
-    index = write_review(options, gather_review(options, progress=_progress()))
+    stats: dict = {}
+    index = write_review(options, gather_review(options, progress=_progress(), stats=stats))
+    _print_stats(stats)
     print(f"wrote {index}")
     return 0
+
+
+def _print_stats(stats: dict) -> None:
+    """Each stage's wall time and what came from the workload cache (stderr: no file depends on them)."""
+    import sys
+
+    from . import progress
+    if progress.QUIET or not stats:
+        return
+    for name, s in stats.items():
+        reused = f", {s.cache.hits}/{s.cache.asked} results from the cache" if s.cache else ""
+        print(f"stage {name}: {s.seconds:.1f} s{reused}", file=sys.stderr)
 
 
 def _progress():

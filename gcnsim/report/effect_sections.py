@@ -173,7 +173,7 @@ def _verdict(fast: float | None, slow: float | None) -> str | None:
 def lessons_section(verdicts: Sequence, targets: Sequence[str], size: str, sensitivity_size: str,
                     statics: Mapping | None = None) -> str:
     """statics: (effect, variant as named in the lesson) -> that variant's PassMeasurements on targets[0]."""
-    rows, groups = [], {}
+    rows = []
     for v in verdicts:
         row = {"lesson (talk)": v.lesson.lesson, "pair (faster? / slower?)":
                f"{v.lesson.effect}: {v.lesson.faster} / {v.lesson.slower}"}
@@ -185,33 +185,31 @@ def lessons_section(verdicts: Sequence, targets: Sequence[str], size: str, sensi
         known = [f for f in found if f is not None]
         row["talk's claim holds"] = (known[0] if known and all(f == known[0] for f in known) else
                                      ", ".join(f"{t}: {f}" for t, f in zip(targets, found) if f))
-        for f in v.flips:
-            groups[f.parameter.split(" ")[0]] = f.parameter
         if v.sensitivity_runs == 0:
             row["winner robust to guesses (+-50%)"] = "not checked"
         elif not v.flips:
             row["winner robust to guesses (+-50%)"] = f"yes ({v.sensitivity_runs} moves)"
         else:
             row["winner robust to guesses (+-50%)"] = "NO: flips with " + ", ".join(
-                f"{f.parameter.split(' ')[0]} x{f.factor:g}" for f in v.flips)
+                f"{f.parameter} x{f.factor:g} ({_at_full(v, f, size)})" for f in v.flips)
         rows.append(row)
     text = ["## Lessons from the talk, measured", "",
             f"Each lesson is a pair of variants of one effect (scene size `{size}`): the variant the talk says is "
             "faster, and the one it says is slower. Cells: ms of the faster / slower variant (ratio slower/faster), "
-            f"effect totals including the cost between dispatches; closer than {TIE_FRACTION:.0%} is a tie. Where "
-            "the model disagrees with the talk it says so; no number was tuned to agree.", "",
-            f"Sensitivity: on {verdicts[0].sensitivity_target if verdicts else '-'} at size `{sensitivity_size}`, the "
-            "figures marked as guesses in the target file are moved by -50% and by +50%, one target-file section at "
-            "a time (all guessed figures of the section together); a lesson whose winner changes under any move "
-            "depends on a guess. A tie that flips is expected: its two variants cost the same.", "",
+            f"effect totals including the cost between dispatches, every CU simulated; closer than "
+            f"{TIE_FRACTION:.0%} is a tie. Where the model disagrees with the talk it says so; no number was tuned "
+            "to agree.", "",
+            f"Sensitivity: on {verdicts[0].sensitivity_target if verdicts else '-'} at size `{sensitivity_size}`, "
+            "every figure marked as a guess in the target file is moved on its own by -50% and by +50%; a lesson "
+            "whose winner changes under a move depends on that guess. Every such flip is re-timed with the same move "
+            f"at size `{size}` and said whether the winner changes there too (\"flips at {size}\") or not "
+            f"(\"kept at {size}\"). A tie that flips is expected: its two variants cost the same.", "",
             _md(pd.DataFrame(rows)), ""]
-    if groups:
-        text += ["Guessed figures per section: " + "; ".join(f"`{g}`" for g in groups.values()) + ".", ""]
     dependent = [v for v in verdicts if v.flips and _verdict(*v.ms.get(targets[0], (None, None))) != "tie"]
     if dependent:
-        text += ["Lessons whose winner depends on a guessed figure (not counting ties): " +
-                 "; ".join(f"**{v.lesson.id}** ({', '.join(sorted({f.parameter.split(' ')[0] for f in v.flips}))})"
-                           for v in dependent) + ".", ""]
+        text += ["Lessons whose winner depends on a guessed figure (not counting ties), the figures whose move "
+                 f"flips it at size `{size}` too in bold: " +
+                 "; ".join(f"**{v.lesson.id}** ({', '.join(_figures(v))})" for v in dependent) + ".", ""]
     disagree = [v for v in verdicts if any(_verdict(*v.ms.get(t, (None, None))) in ("no", "tie") for t in targets)]
     if disagree:
         text += ["### Where the model does not confirm the talk, and why", "",
@@ -223,6 +221,20 @@ def lessons_section(verdicts: Sequence, targets: Sequence[str], size: str, sensi
         text.append(f"- **{v.lesson.id}** — not confirmed on {', '.join(where)}. The talk: \"{v.lesson.quote}\". "
                     + _why(v, statics or {}))
     return "\n".join(text) + "\n"
+
+
+def _at_full(verdict, flip, size: str) -> str:
+    """Whether the flip's move changes the winner at the review's size too (its ms there without the move)."""
+    holds = flip.holds_at_full(verdict.ms.get(verdict.sensitivity_target, (None, None)))
+    return f"not re-timed at {size}" if holds is None else (f"flips at {size}" if holds else f"kept at {size}")
+
+
+def _figures(verdict) -> list[str]:
+    out = {}
+    for f in verdict.flips:
+        bold = f.holds_at_full(verdict.ms.get(verdict.sensitivity_target, (None, None)))
+        out[f.parameter] = out.get(f.parameter, False) or bool(bold)
+    return [f"**{name}**" if bold else name for name, bold in out.items()]
 
 
 def _why(verdict, statics: Mapping) -> str:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -14,6 +15,7 @@ import pandas as pd
 from tabulate import tabulate
 
 from .. import MODEL_VERSION, __version__
+from ..jsonout import to_jsonable
 from ..pipeline.measurement import EffectMeasurement
 from ..pipeline.suite import StaticFailure, StaticRow
 from ..targets import load_target
@@ -36,7 +38,9 @@ class ReviewOptions:
     sensitivity_target: str = "ps4"
     jobs: int | None = None
     timing: bool = True
-    cu_sample: int | None = 2    # full-size effects simulate 2 CUs with a proportional L2/DRAM share (checked below)
+    # the default variants on the targets no gate or lesson reads (ps4-pro, xb1x) simulate this many CUs with a
+    # proportional L2/DRAM share (checked in the review); None: every CU. Gate and lesson numbers: every CU always.
+    cu_sample: int | None = 2
 
 
 @dataclass(frozen=True)
@@ -46,6 +50,7 @@ class SamplingCheck:
     target: str
     sampled: EffectMeasurement | None
     full: EffectMeasurement | None
+    targets: tuple[str, ...] = ()                # the targets whose default variants were CU-sampled
 
 
 @dataclass(frozen=True)
@@ -144,7 +149,32 @@ def write_review(options: ReviewOptions, data: ReviewData) -> Path:
         body += _timing_sections(options, data.timing)
     index = out / "index.md"
     index.write_text("\n".join(header + body))
+    (out / "review.json").write_text(json.dumps(review_document(options, data), indent=1, sort_keys=True) + "\n")
     return index
+
+
+def review_document(options: ReviewOptions, data: ReviewData) -> dict:
+    """review.json: the review's numbers as data (byte-identical for the same inputs, 1 or N processes)."""
+    doc = {"gcnsim": __version__, "model": MODEL_VERSION, "toolchain": dict(data.tools),
+           "size": options.size, "sensitivity_size": options.sensitivity_size, "targets": list(options.targets),
+           "occupancy": [dataclasses.asdict(r) for r in data.rows],
+           "failures": [dataclasses.asdict(f) for f in data.failures],
+           "reference_checks": {r.effect: r.reference_check for r in data.effect_runs}}
+    timing = data.timing
+    if timing is not None:
+        doc["effects"] = [{"effect": m.effect, "variant": m.variant, "target": m.target, "total_ms": m.total_ms,
+                           "passes": [p.to_dict() for p in m.passes]} for m in timing.defaults]
+        doc["lessons"] = [{"id": v.lesson.id, "faster": v.lesson.faster, "slower": v.lesson.slower,
+                           "ms": {t: list(ms) for t, ms in v.ms.items()}, "sensitivity_runs": v.sensitivity_runs,
+                           "flips": [{"figure": f.parameter, "factor": f.factor, "ms": [f.faster_ms, f.slower_ms],
+                                      "full_ms": [f.full_faster_ms, f.full_slower_ms]} for f in v.flips]}
+                          for v in timing.verdicts]
+        if timing.sampling is not None and timing.sampling.full is not None and timing.sampling.sampled is not None:
+            doc["cu_sampling"] = {"cus": timing.sampling.cus, "targets": list(timing.sampling.targets),
+                                  "check": {"target": timing.sampling.target,
+                                            "sampled_ms": timing.sampling.sampled.total_ms,
+                                            "every_cu_ms": timing.sampling.full.total_ms}}
+    return to_jsonable(doc)
 
 
 def _timing_sections(options: ReviewOptions, timing: ReviewTiming) -> list[str]:
@@ -170,6 +200,8 @@ def sampling_section(check: SamplingCheck) -> str:
                  "difference": f"{(sampled.total_ms - full.total_ms) / full.total_ms:+.2%}"})
     return "\n".join([
         "### How far CU sampling is from simulating every CU", "",
-        f"The full-size timings in this review simulate {sample} CUs of each target with a proportional share of "
-        "the L2, DRAM and wave-launch rate, and scale the counts back (`gcnsim.timing` sampling). The check: fog's "
-        f"default variant on {check.target}, simulated with every CU.", "", _md_table(pd.DataFrame(rows)), ""])
+        f"The default variants on {', '.join(check.targets) or '-'} (targets no gate or lesson reads) simulate "
+        f"{sample} CUs with a proportional share of the L2, DRAM and wave-launch rate, and scale the counts back "
+        "(`gcnsim.timing` sampling); every other number in this review simulates every CU. The check: fog's "
+        f"default variant on {check.target}, {sample} CUs sampled against every CU.", "",
+        _md_table(pd.DataFrame(rows)), ""])
