@@ -99,3 +99,20 @@ def test_workload_keys_differ_by_figure_and_options():
                                         cu_sample=None),
               result_cache.workload_key("images", ref, None)]
     assert len({key, *others}) == 6
+
+
+@pytest.mark.toolchain
+def test_an_effect_measures_byte_identical_cached_fresh_serial_or_pooled(tmp_path, monkeypatch):
+    """The report's promise: the same JSON whether a result was just measured in this process, read back from
+    the workload cache, or measured in a worker process."""
+    from effects.runner import effect_ref
+    from gcnsim.jsonout import to_jsonable
+    jobs = [(effect_ref("pom", "default", "small"), ["ps4"])]
+    fresh, use = cached.measure_many_cached(jobs, processes=1)
+    again, reuse = cached.measure_many_cached(jobs, processes=1)
+    assert use == cached.CacheUse(0, 1) and reuse == cached.CacheUse(1, 1)
+    monkeypatch.setenv("GCNSIM_CACHE_DIR", str(tmp_path / "other"))   # an empty cache: measured again, in a worker
+    with ProcessExecutor(2) as pool:
+        pooled, _ = cached.measure_many_cached(jobs, executor=pool)
+    texts = [json.dumps(to_jsonable(m)) for m in (fresh, again, pooled)]
+    assert texts[0] == texts[1] == texts[2] and fresh[0].total_ms > 0

@@ -89,7 +89,11 @@ def _timing(options: ReviewOptions, executor, images, stage, stats: dict) -> Rev
     sens_target = load_target(options.sensitivity_target)
     # phase 1: the sweep at the small size, every CU; its flips decide what phase 2 re-times at full size
     sjobs = sensitivity_jobs(lessons, sens_target, options.sensitivity_size, _canonical)
-    sweep = plan_totals([(effect_ref(e, v, s), t, o) for e, v, s, t, o in sjobs])
+    totals_jobs = [(effect_ref(e, v, s), t, o) for e, v, s, t, o in sjobs]
+    if totals_jobs and not isinstance(executor, SerialExecutor) and _jit_cold():
+        # numba compiles the timing core once and caches it; workers starting together would each compile it
+        run_plans([plan_totals(totals_jobs[:1])], SerialExecutor())      # stored: the sweep below reuses it
+    sweep = plan_totals(totals_jobs)
     run_plans([sweep], executor, progress=stage("sensitivity (each guess -50%/+50%)"), group=same_variant,
               order=costliest_first)
     stats[f"sensitivity ({options.sensitivity_size})"] = StageStats(time.perf_counter() - started, sweep.use)
@@ -117,6 +121,18 @@ def _timing(options: ReviewOptions, executor, images, stage, stats: dict) -> Rev
                      sensitivity, _canonical)
     found = confirm_flips(found, fjobs, flips.results(), _canonical)
     return _review_timing(options, lessons, anchors, measured, sampled_rows, found, sample, check_target)
+
+
+def _jit_cold() -> bool:
+    """True when numba's cache holds no compiled timing core for this source yet (a fresh clone or a changed
+    core). numba keeps one folder per source directory: <basename>_<sha1 of its absolute path>."""
+    import hashlib
+    import os
+
+    from ..timing import jit
+    folder = os.path.abspath(os.path.dirname(jit.__file__))
+    mine = jit.CACHE_DIR / f"{os.path.basename(folder)}_{hashlib.sha1(folder.encode()).hexdigest()}"
+    return not any(mine.glob("*.nbi"))
 
 
 def _full_size_jobs(options: ReviewOptions, lessons, anchors) -> tuple[dict, dict]:
