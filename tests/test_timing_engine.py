@@ -132,17 +132,18 @@ def test_issue_bound_cycles_agree_with_llvm_mca(name, defines):
     assert ours == pytest.approx(expected, rel=0.10)
 
 
-@pytest.mark.parametrize("shader", ["copy", "image_sample", "sampler_shared"])
-def test_single_wave_latency_is_near_acos_estimate(shader):
+@pytest.mark.parametrize("shader, margin", [("copy", 0.35), ("image_sample", 0.40), ("sampler_shared", 0.35)])
+def test_single_wave_latency_is_near_acos_estimate(shader, margin):
     """ACO's "Latency" statistic (RADV, straight-line GLSL) vs one simulated wave without the dispatch overheads.
-    Documented margin 35%: ours pays a cold L1+L2+DRAM miss (620 cycles) where ACO assumes 320 per VMEM."""
+    Documented margin 35%: ours pays a cold L1+L2+DRAM miss (620 cycles) where ACO assumes 320 per VMEM; 40% for
+    image_sample, whose image instructions also take GPUOpen's 16 clocks per wave (4 addresses a clock)."""
     compiled = compile_source(SHADERS_DIR / "starter" / f"{shader}.comp", "ps4", compiler="aco")[0]
     program = program_from_kernel(compiled)
     assert not any(i.unit == "branch" for i in program.instructions)
     r = simulate_dispatch(synthetic_trace(program, global_size=64, local_size=64), program, "ps4", kernel=compiled)
     spec = timing_spec("ps4")
     ours = r.cycles - spec.dispatch_overhead_cycles - spec.drain_overhead_cycles
-    assert ours == pytest.approx(compiled.statistics["Latency"], rel=0.35)
+    assert ours == pytest.approx(compiled.statistics["Latency"], rel=margin)
 
 
 def test_bad_inputs_are_named_errors():

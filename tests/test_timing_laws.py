@@ -83,14 +83,15 @@ def test_alu_bound_kernel_reaches_but_never_exceeds_peak_flops(tname):
 def test_streaming_kernel_scales_with_cus_until_dram_rate():
     compiled, program = kernel("stream_copy")
     trace = synthetic_trace(program, global_size=64 * 2048, local_size=64)
-    peak = load_target("ps4").memory.dram_gbps
+    from gcnsim.timing.dram_model import sustained_gbps
+    sustained = sustained_gbps(load_target("ps4"), copy=True)   # a copy: the calibrated DRAM's read+write rate
     rates = {}
     for cus in (1, 2, 4, 18):
         r = simulate_dispatch(trace, program, target("ps4", cus=cus), kernel=compiled)
-        assert r.dram_gbps <= peak
+        assert r.dram_gbps <= sustained * 1.01
         rates[cus] = r.dram_gbps
     assert rates[2] > 1.7 * rates[1]          # CU-bound: twice the CUs, nearly twice the rate
-    assert rates[18] >= 0.75 * peak           # saturated: approaches the DRAM rate
+    assert rates[18] >= 0.85 * sustained      # saturated: approaches the sustained DRAM rate
     assert rates[18] < 1.5 * rates[4]         # ... and more CUs no longer help much
 
 
@@ -161,7 +162,9 @@ def test_write_backs_count_against_the_dram_rate():
     trace = synthetic_trace(program, global_size=64 * 2048, local_size=64)
     r = simulate_dispatch(trace, program, "xb1", kernel=compiled)
     assert r.bytes["dram"] >= 4 * 2 ** 20 - 512 * 1024
-    assert 0.8 * 68.3 <= r.dram_gbps <= load_target("xb1").memory.dram_gbps
+    from gcnsim.timing.dram_model import sustained_gbps
+    sustained = sustained_gbps(load_target("xb1"), copy=True)    # DDR3's calibrated read+write rate, clients off
+    assert 0.8 * sustained <= r.dram_gbps <= sustained * 1.01
 
 
 def _single_wave_gaps(entry: str, tname: str, prefix: str) -> list[int]:

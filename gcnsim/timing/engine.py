@@ -49,7 +49,7 @@ class Simulation:
                            f"and {res.lds_bytes} bytes of LDS does not fit one CU of {spec.target}")
         memory.reset_counters()
         costs = cost_arrays(build_cost_table(program, spec))
-        streams = build_streams(trace, spec, memory.pool_names)
+        streams = build_streams(trace, spec, memory.pool_names, program)
         self.g_first = _group_starts(trace)
         self.st: CoreState = core_state(spec, res, memory, costs, streams, self.g_first, start_cycle,
                                         bool(self.listeners))
@@ -140,9 +140,9 @@ def build_result(sim: Simulation, kernel: str) -> SimResult:
     pi = mem.pi.tolist()
     dram = pi[0][PI_READ_BYTES] + pi[0][PI_WRITE_BYTES]
     esram = pi[1][PI_READ_BYTES] + pi[1][PI_WRITE_BYTES] if len(pi) > 1 else 0
-    l1_hits, l1_misses = mem.hits_misses(0, spec.cus)
-    l2_hits, l2_misses = mem.hits_misses(mem.l2_id, spec.l2_slices)
-    sc_hits, sc_misses = mem.hits_misses(mem.scalar_id, mem.scalar_groups)
+    l1_hits, l1_misses = mem.hits_misses(0, mem.l2_id)
+    l2_hits, l2_misses = mem.hits_misses(mem.l2_id, mem.scalar_id - mem.l2_id)
+    sc_hits, sc_misses = mem.hits_misses(mem.scalar_id, mem.icache_id - mem.scalar_id)
     cu_cycles = max(1, cycles * spec.cus)
     seconds = time_ms / 1000.0
     flops = int(st.x[X_FLOPS])

@@ -36,14 +36,18 @@ ERR_NONE, ERR_STREAM_END, ERR_QUEUE, ERR_EMPTY_STREAM = 0, 1, 2, 3
  P_L1_LATENCY, P_L2_LATENCY, P_L2_SLICES, P_SMEM_HIT, P_SMEM_MISS, P_ICACHE_MISS, P_WAVE_LAUNCH, P_ENGINES,
  P_SIMDS, P_SLOTS, P_BARRIER_SLOTS, P_GROUP_LIMIT, P_RES_VGPRS, P_RES_SGPRS, P_RES_LDS, P_WPG, P_CUS,
  P_SCALAR_CUS, P_ICACHE_CUS, P_L2_ID, P_SCALAR_ID, P_ICACHE_ID, P_LOG, P_LDS_BANKS, P_MARGIN, P_TA_LANES,
- P_TD_BYTES, P_FIELDS) = range(35)
+ P_TD_BYTES, P_L1_SETS, P_L2_SETS, P_SCALAR_SETS, P_FIELDS) = range(38)
 # float figures: float64[F_FIELDS]
 (F_L1_CYCLES_PER_LINE, F_L2_CYCLES_PER_LINE, F_FIELDS) = range(3)
 
 # memory pools (main, esram): float64 / int64 [pools, ...]
 POOL_MAIN, POOL_ESRAM = 0, 1
-(PF_FREE, PF_BYTES_PER_CLOCK, PF_BUSY, PF_FIELDS) = range(4)
-(PI_LATENCY, PI_READ_BYTES, PI_WRITE_BYTES, PI_FIELDS) = range(4)
+# PF_BYTES_PER_CLOCK: reads; PF_WRITE_BYTES_PER_CLOCK: writes (DRAM: with the turnaround amortised);
+# PF_MIX_BYTES_PER_CLOCK > 0: a full-duplex pool (ESRAM) whose reads and writes also share that combined rate
+(PF_FREE, PF_BYTES_PER_CLOCK, PF_BUSY, PF_WRITE_BYTES_PER_CLOCK, PF_MIX_BYTES_PER_CLOCK, PF_FIELDS) = range(6)
+(PI_LATENCY, PI_READ_BYTES, PI_WRITE_BYTES, PI_CHANNELS, PI_FIELDS) = range(5)
+# per pool and channel (lines interleaved over channels): float64[pools, channels, CH_FIELDS]
+(CH_READ_FREE, CH_WRITE_FREE, CH_MIX_FREE, CH_FIELDS) = range(4)
 
 # listener events: int64[capacity, 6] = (kind, cycle, wave uid, pc, cu, simd)
 EV_WAVE_START, EV_ISSUE, EV_WAVE_END = 0, 1, 2

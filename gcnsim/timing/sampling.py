@@ -21,6 +21,8 @@ def sampled_spec(spec: TimingSpec, k: int) -> TimingSpec:
                    l2_bytes=max(spec.line_bytes * spec.l2_slices, int(spec.l2_bytes * share)),
                    l2_bytes_per_clock_per_slice=spec.l2_bytes_per_clock_per_slice * share,
                    dram_bytes_per_clock=spec.dram_bytes_per_clock * share,
+                   dram_write_bytes_per_clock=spec.dram_write_bytes_per_clock * share,
+                   esram_mixed_bytes_per_clock=spec.esram_mixed_bytes_per_clock * share,
                    esram_bytes_per_clock=spec.esram_bytes_per_clock * share,
                    wave_launch_cycles=max(1, round(launch)))
 

@@ -7,6 +7,9 @@ from dataclasses import dataclass
 
 from ..errors import BadInput
 from ..targets.spec import Target
+from .dram_model import channels as dram_channels
+from .dram_model import direction_gbps
+from .texture_rates import TextureRates
 
 
 @dataclass(frozen=True)
@@ -67,11 +70,18 @@ class TimingSpec:
     l2_slices: int
     l2_bytes_per_clock_per_slice: int
     l2_latency_cycles: int
-    dram_bytes_per_clock: float
+    dram_bytes_per_clock: float          # sustained read rate (dram_model: refresh, activations, other clients)
     dram_latency_cycles: int
     esram_bytes: int
-    esram_bytes_per_clock: float
+    esram_bytes_per_clock: float         # one direction
     esram_latency_cycles: int
+    dram_write_bytes_per_clock: float    # writes, with the read/write turnaround amortised (dram_model)
+    dram_channels: int                   # lines interleaved over the channels (bus width / channel width)
+    esram_mixed_bytes_per_clock: float   # reads and writes together (0: no ESRAM)
+    texture_rates: TextureRates          # per-wave texture-path rates by instruction kind (texture_rates.py)
+    l1_ways: int                         # set associativity (0: fully associative)
+    l2_ways: int
+    scalar_cache_ways: int
     # dispatch
     wave_launch_cycles: int
     dispatch_overhead_cycles: int
@@ -101,6 +111,7 @@ def spec_from_target(target: Target) -> TimingSpec:
                        f"(see `gcnsim targets`)")
     cu, alu, lat, mem = target.cu, target.alu, target.latency, target.memory
     esram = target.esram
+    read_gbps, write_gbps = direction_gbps(target)
     return TimingSpec(
         target=target.name, generation=target.generation, clock_mhz=float(target.clock_mhz),
         shader_engines=target.shader_engines, cus=target.cus,
@@ -128,11 +139,17 @@ def spec_from_target(target: Target) -> TimingSpec:
         fetch_block_bytes=target.icache.fetch_block_bytes,
         l2_bytes=target.l2.size_bytes, l2_slices=target.l2.slices,
         l2_bytes_per_clock_per_slice=target.l2.bytes_per_clock_per_slice, l2_latency_cycles=target.l2.latency_cycles,
-        dram_bytes_per_clock=_bytes_per_clock(mem.dram_gbps, target.clock_mhz),
+        dram_bytes_per_clock=_bytes_per_clock(read_gbps, target.clock_mhz),
         dram_latency_cycles=mem.dram_latency_cycles,
         esram_bytes=esram.size_bytes if esram else 0,
         esram_bytes_per_clock=_bytes_per_clock(esram.gbps, target.clock_mhz) if esram else 0.0,
         esram_latency_cycles=esram.latency_cycles if esram else 0,
+        dram_write_bytes_per_clock=_bytes_per_clock(write_gbps, target.clock_mhz),
+        dram_channels=dram_channels(target),
+        esram_mixed_bytes_per_clock=_bytes_per_clock(esram.mixed_gbps or esram.peak_gbps, target.clock_mhz)
+        if esram else 0.0,
+        texture_rates=TextureRates.from_target(target),
+        l1_ways=target.l1.ways or 0, l2_ways=target.l2.ways or 0, scalar_cache_ways=target.scalar_cache.ways or 0,
         wave_launch_cycles=target.dispatch.wave_launch_cycles,
         dispatch_overhead_cycles=target.dispatch.dispatch_overhead_cycles,
         drain_overhead_cycles=target.dispatch.drain_overhead_cycles,

@@ -8,17 +8,19 @@ from collections import namedtuple
 import numpy as np
 
 from . import linecache
+from .cache_geometry import CacheGeometry
 from .costs import BRANCH, OP_SALU, VALU, CostTable
 from .dispatcher import WaveResources, group_limit
-from .layout import (C_FIELDS, C_LDS_AVAIL, D_FIELDS, D_SGPRS, D_SLOTS, D_VGPRS, F_FIELDS, F_L1_CYCLES_PER_LINE,
-                     F_L2_CYCLES_PER_LINE, G_FIELDS, INF, P_BARRIER_CYCLES, P_BARRIER_SLOTS, P_CUS, P_ENGINES,
-                     P_EXPORT_CYCLES, P_FIELDS, P_GROUP_LIMIT, P_ICACHE_CUS, P_ICACHE_ID, P_ICACHE_MISS,
-                     P_L1_LATENCY, P_L2_ID, P_L2_LATENCY, P_L2_SLICES, P_LDS_BANKS, P_LDS_LATENCY, P_LGKMCNT_MAX,
-                     P_LINE_BYTES, P_LOG, P_MARGIN, P_PERIOD, P_RES_LDS, P_RES_SGPRS, P_RES_VGPRS, P_SCALAR_CUS,
-                     P_SCALAR_ID, P_SIMDS, P_SLOTS, P_SMEM_HIT, P_SMEM_MISS, P_TA_LANES, P_TD_BYTES, P_VMCNT_MAX,
-                     P_WAVE_LAUNCH, P_WPG, PF_BUSY, PF_BYTES_PER_CLOCK, PF_FIELDS, PI_FIELDS, PI_LATENCY,
-                     PI_READ_BYTES, PI_WRITE_BYTES, QUEUE, S_CU, S_FIELDS, S_INDEX, S_SCHED, S_VALU_OWNER, V_FIELDS,
-                     TIMELINE_BUCKETS, TIMELINE_WIDTH, V_FREE, W_FIELDS, X_FIELDS, X_FRESH)
+from .layout import (C_FIELDS, C_LDS_AVAIL, CH_FIELDS, D_FIELDS, D_SGPRS, D_SLOTS, D_VGPRS, F_FIELDS,
+                     F_L1_CYCLES_PER_LINE, F_L2_CYCLES_PER_LINE, G_FIELDS, INF, P_BARRIER_CYCLES, P_BARRIER_SLOTS,
+                     P_CUS, P_ENGINES, P_EXPORT_CYCLES, P_FIELDS, P_GROUP_LIMIT, P_ICACHE_CUS, P_ICACHE_ID,
+                     P_ICACHE_MISS, P_L1_LATENCY, P_L1_SETS, P_L2_ID, P_L2_LATENCY, P_L2_SETS, P_L2_SLICES,
+                     P_LDS_BANKS, P_LDS_LATENCY, P_LGKMCNT_MAX, P_LINE_BYTES, P_LOG, P_MARGIN, P_PERIOD, P_RES_LDS,
+                     P_RES_SGPRS, P_RES_VGPRS, P_SCALAR_CUS, P_SCALAR_ID, P_SCALAR_SETS, P_SIMDS, P_SLOTS,
+                     P_SMEM_HIT, P_SMEM_MISS, P_TA_LANES, P_TD_BYTES, P_VMCNT_MAX, P_WAVE_LAUNCH, P_WPG, PF_BUSY,
+                     PF_BYTES_PER_CLOCK, PF_FIELDS, PF_MIX_BYTES_PER_CLOCK, PF_WRITE_BYTES_PER_CLOCK, PI_CHANNELS,
+                     PI_FIELDS, PI_LATENCY, PI_READ_BYTES, PI_WRITE_BYTES, QUEUE, S_CU, S_FIELDS, S_INDEX, S_SCHED,
+                     S_VALU_OWNER, TIMELINE_BUCKETS, TIMELINE_WIDTH, V_FIELDS, V_FREE, W_FIELDS, X_FIELDS, X_FRESH)
 from .result import WAVE_CATEGORIES
 from .spec import TimingSpec
 from .streams import Streams
@@ -32,7 +34,7 @@ CoreState = namedtuple("CoreState", (
     # state: waves and their counters, SIMDs and their resident waves, CUs, dispatcher, workgroups
     "wv", "vmq", "lgq", "exq", "sm", "sw", "cu", "dsl", "dfree", "choice", "gr", "ga", "gs", "g_first", "se_next",
     # memory system (MemoryState) and spec figures
-    "vm", "caches", "pf", "pi", "slice_free", "l2_bytes", "P", "F",
+    "vm", "caches", "pf", "pi", "ch", "slice_free", "l2_bytes", "P", "F",
     # counters, statistics, timeline, event heap, listener log, scratch
     "x", "inst_cycles", "issues", "tl", "tlw", "heap", "ev", "scratch"))
 
@@ -50,21 +52,33 @@ class MemoryState:
         self.pi = np.zeros((n, PI_FIELDS), np.int64)
         self.pf[0, PF_BYTES_PER_CLOCK], self.pi[0, PI_LATENCY] = float(spec.dram_bytes_per_clock), \
             spec.dram_latency_cycles
-        if esram:
+        self.pf[0, PF_WRITE_BYTES_PER_CLOCK] = float(spec.dram_write_bytes_per_clock)
+        self.pi[0, PI_CHANNELS] = max(1, spec.dram_channels)
+        if esram:     # full duplex: each direction at esram_bytes_per_clock, both together at the mixed rate
             self.pf[1, PF_BYTES_PER_CLOCK], self.pi[1, PI_LATENCY] = float(spec.esram_bytes_per_clock), \
                 spec.esram_latency_cycles
+            self.pf[1, PF_WRITE_BYTES_PER_CLOCK] = float(spec.esram_bytes_per_clock)
+            self.pf[1, PF_MIX_BYTES_PER_CLOCK] = float(spec.esram_mixed_bytes_per_clock)
+            self.pi[1, PI_CHANNELS] = 1
+        self.ch = np.zeros((n, int(self.pi[:, PI_CHANNELS].max()), CH_FIELDS))
         self.slice_free = np.zeros(spec.l2_slices)
         self.l2_bytes = np.zeros(2, np.int64)              # read, write
         self.vm = np.zeros((spec.cus, V_FIELDS), np.int64)
         self.scalar_groups = -(-spec.cus // spec.scalar_cache_cus)
         icache_groups = -(-spec.cus // spec.icache_cus)
         line = spec.line_bytes
-        caps = ([spec.l1_bytes // line] * spec.cus + [(spec.l2_bytes // line) // spec.l2_slices] * spec.l2_slices
-                + [spec.scalar_cache_bytes // line] * self.scalar_groups + [spec.icache_bytes // line] * icache_groups)
+        # set-associative caches: every set is its own LRU cache id (linecache), `ways` lines each
+        self.l1_sets = _sets(spec.l1_bytes // line, spec.l1_ways)
+        self.l2_sets = _sets((spec.l2_bytes // line) // spec.l2_slices, spec.l2_ways)
+        self.scalar_sets = _sets(spec.scalar_cache_bytes // line, spec.scalar_cache_ways)
+        caps = ([(spec.l1_bytes // line) // self.l1_sets] * (spec.cus * self.l1_sets)
+                + [((spec.l2_bytes // line) // spec.l2_slices) // self.l2_sets] * (spec.l2_slices * self.l2_sets)
+                + [(spec.scalar_cache_bytes // line) // self.scalar_sets] * (self.scalar_groups * self.scalar_sets)
+                + [spec.icache_bytes // line] * icache_groups)
         self.caches = linecache.new_caches(caps)
-        self.l2_id = spec.cus
-        self.scalar_id = self.l2_id + spec.l2_slices
-        self.icache_id = self.scalar_id + self.scalar_groups
+        self.l2_id = spec.cus * self.l1_sets
+        self.scalar_id = self.l2_id + spec.l2_slices * self.l2_sets
+        self.icache_id = self.scalar_id + self.scalar_groups * self.scalar_sets
         self.cus = spec.cus
 
     def reset_counters(self) -> None:
@@ -80,11 +94,16 @@ class MemoryState:
         self.vm[:, V_FREE] = free
 
     def invalidate_l1(self) -> None:
-        for k in list(range(self.cus)) + list(range(self.scalar_id, self.scalar_id + self.scalar_groups)):
+        for k in list(range(self.l2_id)) + list(range(self.scalar_id, self.icache_id)):
             linecache.clear(self.caches, k)
 
     def hits_misses(self, first: int, count: int) -> tuple[int, int]:
         return (int(self.caches.hits[first:first + count].sum()), int(self.caches.misses[first:first + count].sum()))
+
+
+def _sets(lines: int, ways: int) -> int:
+    """Sets of a cache of `lines` lines and `ways` ways (0: fully associative, one set)."""
+    return CacheGeometry(size_bytes=lines, line_bytes=1, ways=ways or None).sets
 
 
 def _register_bits(costs: CostTable) -> tuple[np.ndarray, np.ndarray]:
@@ -126,7 +145,8 @@ def spec_figures(spec: TimingSpec, res: WaveResources, memory: MemoryState, log:
         P_SCALAR_CUS: spec.scalar_cache_cus, P_ICACHE_CUS: spec.icache_cus, P_L2_ID: memory.l2_id,
         P_SCALAR_ID: memory.scalar_id, P_ICACHE_ID: memory.icache_id, P_LOG: int(log), P_LDS_BANKS: spec.lds_banks,
         P_MARGIN: spec.cus * spec.simds * spec.wave_slots_per_simd * 2 + 64,
-        P_TA_LANES: spec.address_lanes_per_clock, P_TD_BYTES: spec.data_bytes_per_clock}
+        P_TA_LANES: spec.address_lanes_per_clock, P_TD_BYTES: spec.data_bytes_per_clock,
+        P_L1_SETS: memory.l1_sets, P_L2_SETS: memory.l2_sets, P_SCALAR_SETS: memory.scalar_sets}
     for index, value in values.items():
         P[index] = int(value)
     F = np.zeros(F_FIELDS)
@@ -164,7 +184,7 @@ def core_state(spec: TimingSpec, res: WaveResources, memory: MemoryState, costs:
         gr=np.zeros((ng, G_FIELDS), np.int64), ga=np.zeros((ng, max(1, wpg)), np.int64),
         gs=np.zeros((ng, max(1, wpg)), np.int64), g_first=g_first,
         se_next=np.full(spec.shader_engines, start_cycle + spec.dispatch_overhead_cycles, np.int64),
-        vm=memory.vm, caches=memory.caches, pf=memory.pf, pi=memory.pi, slice_free=memory.slice_free,
+        vm=memory.vm, caches=memory.caches, pf=memory.pf, pi=memory.pi, ch=memory.ch, slice_free=memory.slice_free,
         l2_bytes=memory.l2_bytes, P=P, F=F, x=x,
         inst_cycles=np.zeros(costs["c_op"].size * WAVE_CATEGORIES, np.int64), issues=np.zeros(costs["c_op"].size, np.int64),
         tl=np.zeros((WAVE_CATEGORIES + 1, TIMELINE_BUCKETS), np.int64),

@@ -15,6 +15,7 @@ from ..emu.trace import DispatchTrace
 from ..emu.trace_columns import access_columns
 from .jit import njit
 from .lds import bank_cycles_of_rows, insert_distinct
+from .texture_rates import cycles_many, record_kind
 
 Streams = namedtuple("Streams", "pcs execs w_start rec_start rec_pos m_l0 m_nl m_bpl m_pool m_busy m_lds lines")
 _RAW: dict[int, dict] = {}                 # id(trace) -> its spec-independent arrays (dropped with the trace)
@@ -92,7 +93,33 @@ def _lds_cycles(raw: dict, banks: int, bank_bytes: int) -> np.ndarray:
     return raw["lds"][key]
 
 
-def build_streams(trace: DispatchTrace, spec, pools: tuple[str, ...]) -> Streams:
+def _record_kinds(trace: DispatchTrace, raw: dict, program) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per memory record: its texture-path kind (texture_rates), its image's texel bits and whether it is 3-D."""
+    n = raw["rec_pos"].size
+    kinds, bits, volume = np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros(n, np.bool_)
+    if program is None or not n:
+        return kinds, bits, volume
+    pcs = raw["pcs"][raw["w_start"][:-1].repeat(np.diff(raw["rec_start"])) + raw["rec_pos"]]
+    insts = program.instructions
+    by_pc = np.asarray([record_kind(i.opcode, i.unit, trace.linear_sampling) for i in insts], np.int64)
+    kinds = by_pc[pcs]
+    names = raw["buffer_names"]
+    info = [trace.image_info.get(name, (0, 2)) for name in names]
+    if info:
+        bits = np.asarray([b for b, _ in info], np.int64)[raw["buffer"]]
+        volume = np.asarray([d == 3 for _, d in info], np.bool_)[raw["buffer"]]
+    return kinds, bits, volume
+
+
+def _texture_cycles(trace, raw, spec, program, lanes, bpl, counts) -> np.ndarray:
+    """TA/filter/TD cycles of every record (texture_rates, GPUOpen's rates); image texels of unknown size count as
+    the lane's bytes."""
+    kinds, bits, volume = _record_kinds(trace, raw, program)
+    bits = np.where(bits > 0, bits, bpl * 8)
+    return cycles_many(spec.texture_rates, kinds, lanes, bpl, counts, bits, volume)
+
+
+def build_streams(trace: DispatchTrace, spec, pools: tuple[str, ...], program=None) -> Streams:
     """The flat streams of `trace` with the costs of every memory record on `spec`; `pools` names the memory
     pools by id (main first)."""
     raw = _raw(trace)
@@ -104,10 +131,8 @@ def build_streams(trace: DispatchTrace, spec, pools: tuple[str, ...]) -> Streams
     lanes = raw["execs"][raw["w_start"][:-1].repeat(np.diff(raw["rec_start"])) + raw["rec_pos"]] \
         if raw["rec_pos"].size else np.zeros(0, np.int64)
     bpl = raw["bpl"]
-    ta = -(-lanes // spec.address_lanes_per_clock)
-    td = -(-(lanes * bpl) // spec.data_bytes_per_clock)
     l1 = np.ceil(counts * (spec.line_bytes / spec.l1_bytes_per_clock)).astype(np.int64)
-    busy = np.maximum(np.maximum(1, ta), np.maximum(td, l1))
+    busy = np.maximum(_texture_cycles(trace, raw, spec, program, lanes, bpl, counts), l1)
     return Streams(pcs=raw["pcs"], execs=raw["execs"], w_start=raw["w_start"], rec_start=raw["rec_start"],
                    rec_pos=raw["rec_pos"], m_l0=first, m_nl=counts, m_bpl=bpl, m_pool=m_pool, m_busy=busy,
                    m_lds=_lds_cycles(raw, spec.lds_banks, spec.lds_bank_bytes), lines=flat)

@@ -12,39 +12,70 @@ import numpy as np
 
 from . import linecache
 from .jit import njit, njit_inline
-from .layout import (C_EXPORT_FREE, C_LDS_BUSY, C_LDS_FREE, P_EXPORT_CYCLES, P_LDS_LATENCY, P_PERIOD,
-                     F_L1_CYCLES_PER_LINE, F_L2_CYCLES_PER_LINE, P_ICACHE_CUS, P_ICACHE_ID, P_ICACHE_MISS,
-                     P_L1_LATENCY, P_L2_ID, P_L2_LATENCY, P_L2_SLICES, P_LINE_BYTES, P_SCALAR_CUS, P_SCALAR_ID,
-                     P_SMEM_HIT, P_SMEM_MISS, P_TA_LANES, P_TD_BYTES, PF_BUSY, PF_BYTES_PER_CLOCK, PF_FREE, PI_LATENCY, PI_READ_BYTES,
+from .layout import (C_EXPORT_FREE, C_LDS_BUSY, C_LDS_FREE, CH_MIX_FREE, CH_READ_FREE, CH_WRITE_FREE,
+                     F_L1_CYCLES_PER_LINE, F_L2_CYCLES_PER_LINE, P_EXPORT_CYCLES, P_ICACHE_CUS, P_ICACHE_ID,
+                     P_ICACHE_MISS, P_L1_LATENCY, P_L1_SETS, P_L2_ID, P_L2_LATENCY, P_L2_SETS, P_L2_SLICES,
+                     P_LDS_LATENCY, P_LINE_BYTES, P_PERIOD, P_SCALAR_CUS, P_SCALAR_ID, P_SCALAR_SETS, P_SMEM_HIT,
+                     P_SMEM_MISS, P_TA_LANES, P_TD_BYTES, PF_BUSY, PF_BYTES_PER_CLOCK, PF_FREE,
+                     PF_MIX_BYTES_PER_CLOCK, PF_WRITE_BYTES_PER_CLOCK, PI_CHANNELS, PI_LATENCY, PI_READ_BYTES,
                      PI_WRITE_BYTES, V_BUSY, V_FREE, V_INSTRUCTIONS, V_L1_BYTES, V_REQUESTED_BYTES)
 
 
 @njit_inline
-def pool_transfer(st, pool, t, nbytes):
-    """Queue `nbytes` on a memory pool at time t (float); returns when the transfer ends."""
-    free = st.pf[pool, PF_FREE]
+def _queue(st, pool, c, col, t, duration):
+    free = st.ch[pool, c, col]
     start = t if t > free else free
-    duration = nbytes / st.pf[pool, PF_BYTES_PER_CLOCK]
-    st.pf[pool, PF_FREE] = start + duration
-    st.pf[pool, PF_BUSY] += duration
+    st.ch[pool, c, col] = start + duration
     return start + duration
 
 
 @njit_inline
+def pool_transfer(st, pool, t, nbytes, line, write):
+    """Queue `nbytes` of `line` on its channel of a memory pool at time t (float); returns when it ends. A DRAM
+    channel is half duplex (reads and write-backs share its bus; writes at the slower write rate, which carries
+    the read/write turnaround); a full-duplex pool (ESRAM) has a queue per direction and, as its own queue, the
+    combined rate both directions share: a transfer ends when both of its queues have moved it."""
+    n = st.pi[pool, PI_CHANNELS]
+    c = line % n
+    mix = st.pf[pool, PF_MIX_BYTES_PER_CLOCK]
+    rate = st.pf[pool, PF_WRITE_BYTES_PER_CLOCK] if write else st.pf[pool, PF_BYTES_PER_CLOCK]
+    duration = nbytes * n / rate
+    end = _queue(st, pool, c, CH_WRITE_FREE if (write and mix > 0) else CH_READ_FREE, t, duration)
+    if mix > 0:
+        end_mix = _queue(st, pool, c, CH_MIX_FREE, t, nbytes * n / mix)
+        if end_mix > end:
+            end = end_mix
+    st.pf[pool, PF_BUSY] += duration / n
+    if end > st.pf[pool, PF_FREE]:
+        st.pf[pool, PF_FREE] = end
+    return end
+
+
+@njit_inline
 def _l2_slot(st, line, t):
+    """The line's slice (line % slices, its bandwidth queue) and the cache id of its set in that slice (the line
+    bits above the slice interleave pick the set)."""
     n = st.P[P_L2_SLICES]
     s = line % n
     free = st.slice_free[s]
     start = t if t > free else free
     st.slice_free[s] = start + st.F[F_L2_CYCLES_PER_LINE]
-    return st.P[P_L2_ID] + s, start
+    sets = st.P[P_L2_SETS]
+    return st.P[P_L2_ID] + s * sets + (line // n) % sets, start
 
 
 @njit_inline
-def _write_back(st, evicted, victim_pool, start):
+def l1_id(st, cu, line):
+    """Cache id of the line's set in the CU's vector L1."""
+    sets = st.P[P_L1_SETS]
+    return cu * sets + line % sets
+
+
+@njit_inline
+def _write_back(st, evicted, victim, victim_pool, start):
     if evicted:
         st.pi[victim_pool, PI_WRITE_BYTES] += st.P[P_LINE_BYTES]
-        pool_transfer(st, victim_pool, start, st.P[P_LINE_BYTES])
+        pool_transfer(st, victim_pool, start, st.P[P_LINE_BYTES], victim, True)
 
 
 @njit_inline
@@ -53,12 +84,12 @@ def l2_read(st, line, t, pool):
     line_bytes = st.P[P_LINE_BYTES]
     st.l2_bytes[0] += line_bytes
     k, start = _l2_slot(st, line, t)
-    hit, _, evicted, _, victim_pool = linecache.access(st.caches, k, line, False)
-    _write_back(st, evicted, victim_pool, start)
+    hit, _, evicted, victim, victim_pool = linecache.access(st.caches, k, line, False)
+    _write_back(st, evicted, victim, victim_pool, start)
     if hit:
         return start + st.P[P_L2_LATENCY]
     st.pi[pool, PI_READ_BYTES] += line_bytes
-    end = pool_transfer(st, pool, start, line_bytes)
+    end = pool_transfer(st, pool, start, line_bytes, line, False)
     return end + st.pi[pool, PI_LATENCY] + st.P[P_L2_LATENCY]
 
 
@@ -67,9 +98,9 @@ def l2_write(st, line, t, pool):
     """A store (or atomic) of one line at the L2: allocates it dirty; returns its acknowledgement time."""
     st.l2_bytes[1] += st.P[P_LINE_BYTES]
     k, start = _l2_slot(st, line, t)
-    _, node, evicted, _, victim_pool = linecache.access(st.caches, k, line, True)
+    _, node, evicted, victim, victim_pool = linecache.access(st.caches, k, line, True)
     st.caches.pool[node] = pool
-    _write_back(st, evicted, victim_pool, start)
+    _write_back(st, evicted, victim, victim_pool, start)
     return start + st.P[P_L2_LATENCY]
 
 
@@ -99,12 +130,12 @@ def vmem_issue(st, cu, t, l0, nlines, fresh, lanes, bytes_per_lane, busy, store,
     for i in range(nlines):
         line = st.lines[l0 + i] if fresh == 0 else fresh + i
         if store:
-            linecache.invalidate(st.caches, cu, line)       # write-through, no allocate
+            linecache.invalidate(st.caches, l1_id(st, cu, line), line)       # write-through, no allocate
             ready = l2_write(st, line, t_line, pool)
             if ready > done:
                 done = ready
         else:
-            hit, _, _, _, _ = linecache.access(st.caches, cu, line, False)
+            hit, _, _, _, _ = linecache.access(st.caches, l1_id(st, cu, line), line, False)
             if not hit:
                 ready = l2_read(st, line, t_line, pool)
                 if ready > done:
@@ -117,12 +148,13 @@ def vmem_issue(st, cu, t, l0, nlines, fresh, lanes, bytes_per_lane, busy, store,
 def scalar_latency(st, cu, l0, nlines, line):
     """Latency of one SMEM load (a miss on any of its lines costs the miss latency); nlines < 0: the single
     pseudo-line `line` (no addresses in the trace)."""
-    k = st.P[P_SCALAR_ID] + cu // st.P[P_SCALAR_CUS]
+    sets = st.P[P_SCALAR_SETS]
+    k = st.P[P_SCALAR_ID] + (cu // st.P[P_SCALAR_CUS]) * sets
     latency = st.P[P_SMEM_HIT]
     n = 1 if nlines < 0 else nlines
     for i in range(n):
         ln = line if nlines < 0 else st.lines[l0 + i]
-        hit, _, _, _, _ = linecache.access(st.caches, k, ln, False)
+        hit, _, _, _, _ = linecache.access(st.caches, k + ln % sets, ln, False)
         if not hit:
             latency = st.P[P_SMEM_MISS]
     return latency
