@@ -7,11 +7,11 @@ from __future__ import annotations
 
 from .costs import VALU
 from .jit import njit, njit_inline
-from .layout import (INF, P_PERIOD, S_CU, S_INDEX, S_NW, S_VALU_FREE, W_ACCT, W_ALU_DONE, W_ALU_PC, W_KIND, W_PC,
+from .layout import (INF, P_PERIOD, S_CU, S_INDEX, S_NW, S_VALU_FREE, W_ACCT, W_ALU_DONE, W_KIND, W_PC,
                      W_READY, W_REASON, X_ERROR)
 from .result import CONFLICT, DEPENDENCY, ISSUED
 from .issue import issue
-from .wave import KIND_TAKEN, NOT_READY, VALU_BUSY, charge, depends, standing, wait
+from .wave import KIND_TAKEN, NOT_READY, VALU_BUSY, alu_blocked, charge, standing, wait
 
 
 @njit_inline
@@ -78,8 +78,9 @@ def valu_run(st, s, tau):
                 soonest = min(soonest, valu_free)
                 continue
             k = st.wv[w, W_KIND]
-            if k != VALU and st.wv[w, W_ALU_DONE] > tau and depends(st, st.wv[w, W_PC], st.wv[w, W_ALU_PC]):
-                r = wait(st, w, tau, DEPENDENCY, st.wv[w, W_ALU_DONE])
+            until = alu_blocked(st, w, st.wv[w, W_PC], tau) if k != VALU else 0
+            if until:
+                r = wait(st, w, tau, DEPENDENCY, until)
                 if r < soonest:
                     soonest = r
                 continue

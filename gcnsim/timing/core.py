@@ -19,15 +19,15 @@ from .costs import BRANCH, EXPORT, LDS, OP_ENDPGM, OP_SMEM, OP_WAITCNT, SCALAR, 
 from .issue import issue, release_barrier
 from .jit import njit, njit_inline
 from .layout import (C_EXPORT_FREE, C_LDS_FREE, EV_WAVE_END, G_LIVE, G_NARR, INF, P_LGKMCNT_MAX, P_LOG, P_MARGIN,
-                     P_PERIOD, P_VMCNT_MAX, RUN_BUDGET, RUN_DONE, RUN_ERROR, RUN_EVENTS_FULL, RUN_HEAP_FULL, S_CU,
-                     S_INDEX, S_NW, S_SCHED, S_VALU_FREE, S_VALU_OWNER, V_FREE, W_ALU_DONE, W_ALU_PC, W_END, W_EXN,
+                     P_PERIOD, P_VMCNT_MAX, P_WPG, RUN_BUDGET, RUN_DONE, RUN_ERROR, RUN_EVENTS_FULL, RUN_HEAP_FULL, S_CU,
+                     S_INDEX, S_NW, S_SCHED, S_VALU_FREE, S_VALU_OWNER, V_FREE, W_END, W_EXN,
                      W_GROUP, W_KIND, W_LGN, W_PC, W_PLACED, W_READY, W_REASON, W_STATE, W_UID, W_VMN, WAVE_DONE,
                      X_END, X_ERROR, X_EV_LEN, X_HEAP_LEN, X_WAVES_DONE)
-from .placement import dispatcher_release, place_groups
+from .placement import dispatcher_release, place_groups, release_wave
 from .result import CONFLICT, DEPENDENCY, EXPCNT, ISSUED, LGKMCNT, VMCNT, WAVE_CATEGORIES
 from .schedule import heap_pop, heap_push, log_event
 from .units import timeline_add
-from .wave import KIND_TAKEN, NOT_READY, VALU_BUSY, charge, depends, kth, prune, standing, vm_at, vm_prune, wait
+from .wave import KIND_TAKEN, NOT_READY, VALU_BUSY, alu_blocked, charge, kth, prune, standing, vm_at, vm_prune, wait
 
 WC = WAVE_CATEGORIES
 
@@ -94,9 +94,12 @@ def _wave_done(st, w):
         log_event(st, EV_WAVE_END, end, st.wv[w, W_UID], 0, 0, 0)
     if st.gr[g, G_NARR] and st.gr[g, G_NARR] >= st.gr[g, G_LIVE]:
         release_barrier(st, g, end)
+    release_wave(st, g, w - st.g_first[g])
     if st.gr[g, G_LIVE] == 0:
+        for j in range(st.g_first[g + 1] - st.g_first[g], st.P[P_WPG]):   # slots of waves the trace lacks
+            release_wave(st, g, j)
         dispatcher_release(st, g)
-        place_groups(st, end)
+    place_groups(st, end)
 
 
 @njit_inline
@@ -152,8 +155,9 @@ def opportunity(st, s, t):
         if blocked:
             nxt = min(nxt, blocked)
             continue
-        if st.wv[w, W_ALU_DONE] > t and depends(st, pc, st.wv[w, W_ALU_PC]):
-            nxt = min(nxt, wait(st, w, t, DEPENDENCY, st.wv[w, W_ALU_DONE]))
+        until = alu_blocked(st, w, pc, t)
+        if until:
+            nxt = min(nxt, wait(st, w, t, DEPENDENCY, until))
             continue
         used |= k
         issue(st, w, s, cu, pc, op, t)

@@ -49,6 +49,8 @@ class CostTable:
     defs: tuple[frozenset, ...]       # registers written
     flops_per_lane: tuple[int, ...]   # FP32 flops one active lane performs (2 for mad/fma/mac, 1 for add/mul)
     icache_line: tuple[int, ...]      # instruction-cache line of the instruction (for fetch misses)
+    vcc_write: tuple[bool, ...]       # a VALU instruction writing VCC (CLRX's VCC -> SALU delay starts)
+    vcc_read: tuple[bool, ...]        # a SALU instruction reading VCC (it waits for that delay)
 
 
 def build_cost_table(program: Program, spec: TimingSpec) -> CostTable:
@@ -73,4 +75,6 @@ def build_cost_table(program: Program, spec: TimingSpec) -> CostTable:
         cols["defs"].append(frozenset(inst.defs) if op in (OP_VALU, OP_SALU) else frozenset())
         cols["flops_per_lane"].append(info.flops_per_lane if op == OP_VALU and info is not None else 0)
         cols["icache_line"].append(inst.address // spec.line_bytes)
+        cols["vcc_write"].append(op == OP_VALU and "vcc" in mods.get("special_defs", ()))
+        cols["vcc_read"].append(op == OP_SALU and "vcc" in mods.get("special_uses", ()))
     return CostTable(**{name: tuple(values) for name, values in cols.items()})

@@ -37,6 +37,13 @@ def static_waves_per_simd(spec, res: WaveResources) -> int:
     return max(0, min(by.values()))
 
 
+def resident_group_limit(spec, res: WaveResources) -> int:
+    """The workgroup counter the dispatcher checks as it places groups (the hardware's own limit: 16 groups of
+    several waves, 40 single-wave ones); the wave limits are its wave-slot and per-CU wave counters, freed wave by
+    wave. While every resident group is whole this gives group_limit's number of groups."""
+    return spec.max_single_wave_workgroups_per_cu if res.waves_per_group == 1 else spec.max_workgroups_per_cu
+
+
 def group_limit(spec, res: WaveResources) -> int:
     """Workgroups per CU by the workgroup and wave limits (gcnsim.occupancy.workgroups_per_cu_limit)."""
     return workgroups_per_cu_limit(res.waves_per_group, simds=spec.simds, wave_slots_per_simd=spec.wave_slots_per_simd,

@@ -1,13 +1,13 @@
 """The workgroup dispatcher (SPI), compiled: places workgroups, in dispatch order, on the CUs whose wave slots,
 VGPRs, SGPRs, LDS and workgroup/barrier slots allow, walking the CUs round-robin across shader engines; a group's
 waves all go to one CU, spread over its SIMDs (the SIMD with the most free wave slots first). Each shader engine
-launches one wave every wave_launch_cycles. When a group's last wave ends its resources return and the next groups
-are placed. (The static form of the same rule, for occupancy, is dispatcher.static_waves_per_simd.)"""
+launches one wave every wave_launch_cycles. A wave's slot, VGPRs and SGPRs return when it ends (GCN frees them per
+wave), the group's LDS, workgroup and barrier slots when its last wave ends; placement is retried at every wave end. (The static form of the same rule, for occupancy, is dispatcher.static_waves_per_simd.)"""
 from __future__ import annotations
 
 from .jit import njit
-from .layout import (C_BARRIERS, C_GROUPS, C_LDS_AVAIL, D_SGPRS, D_SLOTS, D_VGPRS, ERR_EMPTY_STREAM, EV_WAVE_START,
-                     G_CU, G_LIVE, G_NARR, G_SIZE, P_BARRIER_SLOTS, P_CUS, P_ENGINES, P_GROUP_LIMIT, P_LOG,
+from .layout import (C_BARRIERS, C_GROUPS, C_LDS_AVAIL, C_WAVES, D_SGPRS, D_SLOTS, D_VGPRS, ERR_EMPTY_STREAM, EV_WAVE_START,
+                     G_CU, G_LIVE, G_NARR, G_SIZE, P_BARRIER_SLOTS, P_CUS, P_ENGINES, P_GROUP_LIMIT, P_LOG, P_MAX_WAVES,
                      P_PERIOD, P_RES_LDS, P_RES_SGPRS, P_RES_VGPRS, P_SIMDS, P_WAVE_LAUNCH, P_WPG, S_NW, W_ACCT,
                      W_ALU_PC, W_GROUP, W_KIND, W_LINE, W_PC, W_PLACED, W_POS,
                      W_READY, W_REASON, W_REC, W_SIDX, W_SIMD, W_STATE, W_UID, WAVE_RESIDENT,
@@ -22,6 +22,8 @@ def _fits(st, c):
     P = st.P
     wpg = P[P_WPG]
     if st.cu[c, C_GROUPS] >= P[P_GROUP_LIMIT] or st.cu[c, C_LDS_AVAIL] < P[P_RES_LDS]:
+        return False
+    if st.cu[c, C_WAVES] + wpg > P[P_MAX_WAVES]:
         return False
     if wpg > 1 and st.cu[c, C_BARRIERS] >= P[P_BARRIER_SLOTS]:
         return False
@@ -56,13 +58,32 @@ def _commit(st, c, g, sign):
         st.dsl[c, s, D_SGPRS] -= sign * P[P_RES_SGPRS]
     st.cu[c, C_LDS_AVAIL] -= sign * P[P_RES_LDS]
     st.cu[c, C_GROUPS] += sign
+    st.cu[c, C_WAVES] += sign * P[P_WPG]
     if P[P_WPG] > 1:
         st.cu[c, C_BARRIERS] += sign
 
 
 @njit
+def release_wave(st, g, j):
+    """A wave's own resources (its wave slot, VGPRs and SGPRs) return when it ends: GCN frees them per wave."""
+    P = st.P
+    c = st.gr[g, G_CU]
+    s = st.gs[g, j]
+    st.dsl[c, s, D_SLOTS] += 1
+    st.dsl[c, s, D_VGPRS] += P[P_RES_VGPRS]
+    st.dsl[c, s, D_SGPRS] += P[P_RES_SGPRS]
+    st.cu[c, C_WAVES] -= 1
+
+
+@njit
 def dispatcher_release(st, g):
-    _commit(st, st.gr[g, G_CU], g, -1)
+    """The group's resources (LDS, its workgroup slot, a barrier slot) return when its last wave ends."""
+    P = st.P
+    c = st.gr[g, G_CU]
+    st.cu[c, C_LDS_AVAIL] += P[P_RES_LDS]
+    st.cu[c, C_GROUPS] -= 1
+    if P[P_WPG] > 1:
+        st.cu[c, C_BARRIERS] -= 1
 
 
 @njit

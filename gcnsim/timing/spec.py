@@ -78,6 +78,8 @@ class TimingSpec:
     dram_write_bytes_per_clock: float    # writes, with the read/write turnaround amortised (dram_model)
     dram_channels: int                   # lines interleaved over the channels (bus width / channel width)
     esram_mixed_bytes_per_clock: float   # reads and writes together (0: no ESRAM)
+    vcc_salu_delay_cycles: int           # VALU write of VCC -> a SALU instruction reading it
+    taken_branch_cycles: int             # instruction-buffer refill after a taken branch
     texture_rates: TextureRates          # per-wave texture-path rates by instruction kind (texture_rates.py)
     l1_ways: int                         # set associativity (0: fully associative)
     l2_ways: int
@@ -148,6 +150,8 @@ def spec_from_target(target: Target) -> TimingSpec:
         dram_channels=dram_channels(target),
         esram_mixed_bytes_per_clock=_bytes_per_clock(esram.mixed_gbps or esram.peak_gbps, target.clock_mhz)
         if esram else 0.0,
+        vcc_salu_delay_cycles=alu.vcc_salu_delay_cycles or alu.issue_period_cycles,
+        taken_branch_cycles=alu.taken_branch_cycles or 0,
         texture_rates=TextureRates.from_target(target),
         l1_ways=target.l1.ways or 0, l2_ways=target.l2.ways or 0, scalar_cache_ways=target.scalar_cache.ways or 0,
         wave_launch_cycles=target.dispatch.wave_launch_cycles,

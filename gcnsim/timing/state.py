@@ -10,14 +10,14 @@ import numpy as np
 from . import linecache
 from .cache_geometry import CacheGeometry
 from .costs import BRANCH, OP_SALU, VALU, CostTable
-from .dispatcher import WaveResources, group_limit
+from .dispatcher import WaveResources, resident_group_limit
 from .layout import (C_FIELDS, C_LDS_AVAIL, CH_FIELDS, D_FIELDS, D_SGPRS, D_SLOTS, D_VGPRS, F_FIELDS,
                      F_L1_CYCLES_PER_LINE, F_L2_CYCLES_PER_LINE, G_FIELDS, INF, P_BARRIER_CYCLES, P_BARRIER_SLOTS,
                      P_CUS, P_ENGINES, P_EXPORT_CYCLES, P_FIELDS, P_GROUP_LIMIT, P_ICACHE_CUS, P_ICACHE_ID,
                      P_ICACHE_MISS, P_L1_LATENCY, P_L1_SETS, P_L2_ID, P_L2_LATENCY, P_L2_SETS, P_L2_SLICES,
-                     P_LDS_BANKS, P_LDS_LATENCY, P_LGKMCNT_MAX, P_LINE_BYTES, P_LOG, P_MARGIN, P_PERIOD, P_RES_LDS,
-                     P_RES_SGPRS, P_RES_VGPRS, P_SCALAR_CUS, P_SCALAR_ID, P_SCALAR_SETS, P_SIMDS, P_SLOTS,
-                     P_SMEM_HIT, P_SMEM_MISS, P_TA_LANES, P_TD_BYTES, P_VMCNT_MAX, P_WAVE_LAUNCH, P_WPG, PF_BUSY,
+                     P_LDS_BANKS, P_LDS_LATENCY, P_LGKMCNT_MAX, P_LINE_BYTES, P_LOG, P_MARGIN, P_MAX_WAVES, P_PERIOD, P_RES_LDS,
+                     P_RES_SGPRS, P_RES_VGPRS, P_SCALAR_CUS, P_SCALAR_ID, P_SCALAR_SETS, P_BRANCH_REFILL, P_SIMDS, P_SLOTS,
+                     P_SMEM_HIT, P_SMEM_MISS, P_TA_LANES, P_TD_BYTES, P_VCC_DELAY, P_VMCNT_MAX, P_WAVE_LAUNCH, P_WPG, PF_BUSY,
                      PF_BYTES_PER_CLOCK, PF_FIELDS, PF_MIX_BYTES_PER_CLOCK, PF_WRITE_BYTES_PER_CLOCK, PI_CHANNELS,
                      PI_FIELDS, PI_LATENCY, PI_READ_BYTES, PI_WRITE_BYTES, QUEUE, S_CU, S_FIELDS, S_INDEX, S_SCHED,
                      S_VALU_OWNER, TIMELINE_BUCKETS, TIMELINE_WIDTH, V_FIELDS, V_FREE, W_FIELDS, X_FIELDS, X_FRESH)
@@ -28,7 +28,7 @@ from .streams import Streams
 CoreState = namedtuple("CoreState", (
     # per instruction of the program (costs.py)
     "c_op", "c_kind", "c_busy", "c_fetch", "c_vmcnt", "c_lgkmcnt", "c_expcnt", "c_wait", "c_flops", "c_line",
-    "c_runnable", "c_hasdefs", "c_uses", "c_defs",
+    "c_runnable", "c_hasdefs", "c_uses", "c_defs", "c_vccw", "c_vccr",
     # per wave instruction and per memory record (streams.py)
     *Streams._fields,
     # state: waves and their counters, SIMDs and their resident waves, CUs, dispatcher, workgroups
@@ -127,7 +127,8 @@ def cost_arrays(costs: CostTable) -> dict:
                 c_fetch=i64(costs.fetch_penalty), c_vmcnt=i64(costs.vmcnt), c_lgkmcnt=i64(costs.lgkmcnt),
                 c_expcnt=i64(costs.expcnt), c_wait=i64(costs.wait_cycles), c_flops=i64(costs.flops_per_lane),
                 c_line=i64(costs.icache_line), c_runnable=np.asarray(runnable, np.bool_),
-                c_hasdefs=np.asarray([bool(d) for d in costs.defs], np.bool_), c_uses=uses, c_defs=defs)
+                c_hasdefs=np.asarray([bool(d) for d in costs.defs], np.bool_), c_uses=uses, c_defs=defs,
+                c_vccw=np.asarray(costs.vcc_write, np.bool_), c_vccr=np.asarray(costs.vcc_read, np.bool_))
 
 
 def spec_figures(spec: TimingSpec, res: WaveResources, memory: MemoryState, log: bool) -> tuple:
@@ -140,13 +141,15 @@ def spec_figures(spec: TimingSpec, res: WaveResources, memory: MemoryState, log:
         P_SMEM_MISS: spec.smem_miss_cycles, P_ICACHE_MISS: spec.l2_latency_cycles,
         P_WAVE_LAUNCH: spec.wave_launch_cycles, P_ENGINES: spec.shader_engines, P_SIMDS: spec.simds,
         P_SLOTS: spec.wave_slots_per_simd, P_BARRIER_SLOTS: spec.barrier_slots,
-        P_GROUP_LIMIT: group_limit(spec, res), P_RES_VGPRS: res.vgprs, P_RES_SGPRS: res.sgprs,
+        P_GROUP_LIMIT: resident_group_limit(spec, res), P_RES_VGPRS: res.vgprs, P_RES_SGPRS: res.sgprs,
         P_RES_LDS: res.lds_bytes, P_WPG: res.waves_per_group, P_CUS: spec.cus,
         P_SCALAR_CUS: spec.scalar_cache_cus, P_ICACHE_CUS: spec.icache_cus, P_L2_ID: memory.l2_id,
         P_SCALAR_ID: memory.scalar_id, P_ICACHE_ID: memory.icache_id, P_LOG: int(log), P_LDS_BANKS: spec.lds_banks,
         P_MARGIN: spec.cus * spec.simds * spec.wave_slots_per_simd * 2 + 64,
         P_TA_LANES: spec.address_lanes_per_clock, P_TD_BYTES: spec.data_bytes_per_clock,
-        P_L1_SETS: memory.l1_sets, P_L2_SETS: memory.l2_sets, P_SCALAR_SETS: memory.scalar_sets}
+        P_L1_SETS: memory.l1_sets, P_L2_SETS: memory.l2_sets, P_SCALAR_SETS: memory.scalar_sets,
+        P_VCC_DELAY: spec.vcc_salu_delay_cycles, P_BRANCH_REFILL: spec.taken_branch_cycles,
+        P_MAX_WAVES: spec.max_waves}
     for index, value in values.items():
         P[index] = int(value)
     F = np.zeros(F_FIELDS)

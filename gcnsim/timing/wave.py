@@ -3,11 +3,11 @@ dependency check, the instruction fetch after an issue, the ALU result bookkeepi
 instruction, and its s_waitcnt counters (vmcnt in order: a ring; lgkmcnt / expcnt: unordered small lists)."""
 from __future__ import annotations
 
-from .costs import VALU
+from .costs import BRANCH, VALU
 from .jit import njit_inline
-from .layout import (C_SALU, ERR_QUEUE, INF, P_PERIOD, QUEUE, S_CU, S_VALU_BUSY, S_VALU_FREE, S_VALU_OWNER, W_ACCT,
-                     W_ALU_DONE, W_ALU_PC, W_KIND, W_LINE, W_PC, W_POS, W_READY, W_REASON, W_SIDX, W_VMH, W_VMN,
-                     X_ERROR, X_ERROR_WAVE, X_FLOPS)
+from .layout import (C_SALU, ERR_QUEUE, INF, P_BRANCH_REFILL, P_PERIOD, P_VCC_DELAY, QUEUE, S_CU, S_VALU_BUSY,
+                     S_VALU_FREE, S_VALU_OWNER, W_ACCT, W_ALU_DONE, W_ALU_PC, W_KIND, W_LINE, W_PC, W_POS, W_READY,
+                     W_REASON, W_SIDX, W_VCC_READY, W_VMH, W_VMN, X_ERROR, X_ERROR_WAVE, X_FLOPS)
 from .result import FETCH, ISSUED, WAVE_CATEGORIES
 from .units import fetch_delay, timeline_add
 
@@ -50,6 +50,23 @@ def depends(st, pc, alu_pc):
     return False
 
 
+@njit_inline
+def vcc_blocked(st, w, pc, t):
+    """The cycle a SALU instruction reading VCC may issue after the wave's last VALU write of VCC (0 if now)."""
+    if st.c_vccr[pc] and st.wv[w, W_VCC_READY] > t:
+        return st.wv[w, W_VCC_READY]
+    return 0
+
+
+@njit_inline
+def alu_blocked(st, w, pc, t):
+    """The cycle the instruction at pc may issue as far as ALU results go (0 if now): after the in-flight ALU op
+    whose register it reads, else after CLRX's VCC -> SALU delay; both charged as dependency."""
+    if st.wv[w, W_ALU_DONE] > t and depends(st, pc, st.wv[w, W_ALU_PC]):
+        return st.wv[w, W_ALU_DONE]
+    return vcc_blocked(st, w, pc, t)
+
+
 # where a wave stands at an issue opportunity (the oldest-first arbitration both issue paths share)
 DUE, NOT_READY, KIND_TAKEN, VALU_BUSY = 0, 1, 2, 3
 
@@ -71,13 +88,24 @@ def standing(st, w, t, used, valu_free):
 
 @njit_inline
 def advance(st, w):
-    """Step the wave to its next instruction."""
+    """Step the wave to its next instruction; after a taken branch the instruction buffer refills first
+    (alu.taken_branch_cycles, charged as fetch to the branch)."""
     pos = st.wv[w, W_POS] + 1
     st.wv[w, W_POS] = pos
     if pos < st.w_start[w + 1] - st.w_start[w]:
+        prev = st.wv[w, W_PC]
         pc = st.pcs[st.w_start[w] + pos]
         st.wv[w, W_PC] = pc
         st.wv[w, W_KIND] = st.c_kind[pc]
+        refill = st.P[P_BRANCH_REFILL]
+        if refill and st.c_kind[prev] == BRANCH and pc != prev + 1:
+            ready = st.wv[w, W_READY]
+            end = ready + refill
+            end += (st.wv[w, W_SIDX] - end) % st.P[P_PERIOD]
+            st.inst_cycles[prev * WC + FETCH] += end - ready
+            timeline_add(st, ready, end, FETCH)
+            st.wv[w, W_READY] = end
+            st.wv[w, W_ACCT] = end
         return True
     return False
 
@@ -115,6 +143,8 @@ def alu(st, w, s, pc, t, k):
         if flops:
             st.x[X_FLOPS] += flops * st.execs[st.w_start[w] + st.wv[w, W_POS]]
         st.wv[w, W_ALU_DONE] = t + busy
+        if st.c_vccw[pc]:       # CLRX: a SALU reading this VCC issues vcc_salu_delay_cycles later at the earliest
+            st.wv[w, W_VCC_READY] = t + st.P[P_VCC_DELAY]
     else:
         st.cu[st.sm[s, S_CU], C_SALU] += 1
         st.wv[w, W_ALU_DONE] = t + st.P[P_PERIOD]
