@@ -65,14 +65,28 @@ def _bandwidth_launch(kernel: str, width: int, items: int) -> Launch:
                         BufferArg("dst", np.zeros(items * width, np.float32))))
 
 
+_TRACES: dict[tuple, tuple] = {}     # (target, cus, type, pattern, rounds) -> (kernel, program, trace)
+
+
+def _bandwidth_trace(target, type_name: str, pattern: str, rounds: int) -> tuple:
+    """The emulated dispatch of one bandwidth test (kept: it depends on the CU count, not on the memory figures,
+    so scripts/fit_dram_run_bytes.py re-times the same traces under every candidate)."""
+    key = (target.name, target.cus, type_name, pattern, rounds)
+    if key not in _TRACES:
+        width = 4 if type_name == "float4" else 1
+        kernel = compile_kernel(SRC / "global_bandwidth.cl", target, kernel=pattern,
+                                defines={"T": type_name, "FETCHES": str(FETCHES)})
+        program = parse(kernel, target)
+        items = target.cus * WAVES_PER_CU * 64 * rounds
+        _TRACES[key] = (kernel, program, emulate(kernel, _bandwidth_launch(pattern, width, items), program).trace)
+    return _TRACES[key]
+
+
 def bandwidth_gbps(target, type_name: str, pattern: str, rounds: int = BW_ROUNDS,
                    cu_sample: int | None = CU_SAMPLE) -> float:
     width = 4 if type_name == "float4" else 1
-    kernel = compile_kernel(SRC / "global_bandwidth.cl", target, kernel=pattern,
-                            defines={"T": type_name, "FETCHES": str(FETCHES)})
-    program = parse(kernel, target)
+    kernel, program, trace = _bandwidth_trace(target, type_name, pattern, rounds)
     items = target.cus * WAVES_PER_CU * 64 * rounds
-    trace = emulate(kernel, _bandwidth_launch(pattern, width, items), program).trace
     sample = cu_sample if cu_sample and cu_sample < target.cus else None
     result = simulate_dispatch(trace, program, target, kernel=kernel, cu_sample=sample)
     return items * FETCHES * 4 * width / (result.time_ms * 1e-3) / 1e9
@@ -104,10 +118,16 @@ def alu_figures(target) -> dict[str, float]:
     }
 
 
+def bandwidth_rows(card: Card, overrides: dict | None = None) -> list[Row]:
+    """The card's two bandwidth rows (float, float4), optionally with figures overridden (the fit's candidates)."""
+    target = card_target(card) if not overrides else with_overrides(card_target(card), overrides)
+    return [Row(card.device, "bw_float", best_bandwidth_gbps(target, "float"), card.bw_float_gbps),
+            Row(card.device, "bw_float4", best_bandwidth_gbps(target, "float4"), card.bw_float4_gbps)]
+
+
 def card_rows(card: Card) -> list[Row]:
     target = card_target(card)
-    rows = [Row(card.device, "bw_float", best_bandwidth_gbps(target, "float"), card.bw_float_gbps),
-            Row(card.device, "bw_float4", best_bandwidth_gbps(target, "float4"), card.bw_float4_gbps)]
+    rows = bandwidth_rows(card)
     measured = {"sp_float": card.sp_float_gflops, "sp_float4": card.sp_float4_gflops, "dp": card.dp_gflops}
     for figure, value in alu_figures(target).items():
         rows.append(Row(card.device, figure, value, measured[figure], excluded=card.alu_excluded))
