@@ -21,6 +21,7 @@ def main(names: list[str] | None = None) -> int:
     for path in [p for p in paths if not names or any(n in p.stem for n in names)]:
         spec = importlib.util.spec_from_file_location(path.stem, path)
         module = importlib.util.module_from_spec(spec)
+        sys.modules[path.stem] = module      # dataclasses look their module up there (calibration.Row)
         spec.loader.exec_module(module)
         start = time.perf_counter()
         print(f"== {path.stem}", flush=True)
