@@ -12,19 +12,13 @@ does not resolve: they get the ids after the sampler arguments, one per distinct
 """
 from __future__ import annotations
 
-import hashlib
-import os
 import re
-import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 
-from gcnsim.errors import ToolchainError
-from gcnsim.paths import cache_dir
+from gcnsim.compile.imagelib import assemble_library
+
 
 LIBRARY_SOURCE = Path(__file__).parent / "imagelib" / "imagelib_r600.ll"
-LLVM_AS = "llvm-as-16"
 TEX_FIRST_ID = 2      # Mesa evergreen_compute.c: TEX/VTX 0 parameters, 1 global memory, read images from 2
 RAT_FIRST_ID = 1      # RAT 0 global memory, write images from 1
 MAX_SAMPLERS = 18     # sampler ids 0..17 per stage (Evergreen: SQ_TEX_SAMPLER_WORD* has 18 per shader stage)
@@ -61,22 +55,7 @@ def render_library() -> str:
 
 def library_bitcode() -> Path:
     """The assembled r600 library (.bc), built once per library text under cache_dir()/imagelib."""
-    text = render_library()
-    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    target = cache_dir() / "imagelib" / f"imagelib-r600-{digest}.bc"
-    if target.is_file():
-        return target
-    if shutil.which(LLVM_AS) is None:
-        raise ToolchainError("llvm-as-16", "not found; install it with: apt-get install llvm-16 (or run make setup)")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".tmp-", suffix=".bc")
-    os.close(fd)
-    proc = subprocess.run([LLVM_AS, "-o", tmp, "-"], input=text, capture_output=True, text=True)
-    if proc.returncode != 0:
-        os.unlink(tmp)
-        raise ToolchainError("llvm-as-16", f"could not assemble the r600 image library: {proc.stderr.strip()}")
-    os.replace(tmp, target)
-    return target
+    return assemble_library(render_library(), "imagelib-r600", "the r600 image library")
 
 
 def _metadata_nodes(text: str) -> dict[str, str]:

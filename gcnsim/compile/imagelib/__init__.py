@@ -64,11 +64,26 @@ def _dim_function(mangled: str, names: list[str], fields: dict) -> str:
 
 def library_bitcode() -> Path:
     """The assembled library (.bc), built once per library text and kept under cache_dir()/imagelib."""
-    text = render_library()
+    return assemble_library(render_library(), "imagelib", "the image library")
+
+
+def assemble_library(text: str, stem: str, what: str) -> Path:
+    """Assemble LLVM IR text with llvm-as once per text, kept as cache_dir()/imagelib/STEM-DIGEST.bc."""
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    target = cache_dir() / "imagelib" / f"imagelib-{digest}.bc"
+    target = cache_dir() / "imagelib" / f"{stem}-{digest}.bc"
     if target.is_file():
         return target
+    if shutil.which(LLVM_AS) is None:
+        raise ToolchainError("llvm-as-16", "not found; install it with: apt-get install llvm-16 (or run make setup)")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".tmp-", suffix=".bc")
+    os.close(fd)
+    proc = subprocess.run([LLVM_AS, "-o", tmp, "-"], input=text, capture_output=True, text=True)
+    if proc.returncode != 0:
+        os.unlink(tmp)
+        raise ToolchainError("llvm-as-16", f"could not assemble {what}: {proc.stderr.strip()}")
+    os.replace(tmp, target)
+    return target
     if shutil.which(LLVM_AS) is None:
         raise ToolchainError("llvm-as-16", "not found; install it with: apt-get install llvm-16 (or run make setup)")
     target.parent.mkdir(parents=True, exist_ok=True)
