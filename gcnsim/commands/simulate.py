@@ -131,9 +131,11 @@ def _language(source: str, given: str | None) -> str:
                        f"({', '.join(SHADER_SUFFIXES)}, or any file with --lang glsl|hlsl)") from None
 
 
-def _simulate_effect(args, target) -> dict:
+def effect_passes(args):
+    """EFFECT[:PASS] of `args.source` with --variant and --size: (effect, variant, [(pass spec, launch)]);
+    an unknown pass is exit 2 naming the passes there are."""
     from effects.registry import get_effect
-    from effects.runner import build_settings, pass_launches, source_path
+    from effects.runner import pass_launches
 
     name, _, pass_name = args.source.partition(":")
     effect = get_effect(name)
@@ -145,6 +147,13 @@ def _simulate_effect(args, target) -> dict:
         if not pairs:
             names = ", ".join(s.name for s, _ in pass_launches(effect.name, variant, args.size))
             raise BadInput(f"effect {effect.name} (variant {variant}) has no pass '{pass_name}'; passes: {names}")
+    return effect, variant, pairs
+
+
+def _simulate_effect(args, target) -> dict:
+    from effects.runner import build_settings, source_path
+
+    effect, variant, pairs = effect_passes(args)
     options = options_from_args(args)
     passes = []
     for spec, launch in pairs:

@@ -47,18 +47,9 @@ def _source(args, target) -> dict:
 
 
 def _effect(args, target) -> dict:
-    from effects.registry import get_effect
-    from effects.runner import build_settings, pass_launches, source_path
-    name, _, pass_name = args.source.partition(":")
-    effect = get_effect(name)
-    variant, _ = effect.parse_variant(args.variant)
-    effect.check_size(args.size)
-    pairs = pass_launches(effect.name, variant, args.size)
-    if pass_name:
-        pairs = [(s, l) for s, l in pairs if s.name == pass_name]
-        if not pairs:
-            names = ", ".join(s.name for s, _ in pass_launches(effect.name, variant, args.size))
-            raise BadInput(f"effect {effect.name} (variant {variant}) has no pass '{pass_name}'; passes: {names}")
+    from effects.runner import build_settings, source_path
+    from .simulate import effect_passes
+    effect, variant, pairs = effect_passes(args)
     options = options_from_args(args)
     passes = []
     for spec, launch in pairs:
