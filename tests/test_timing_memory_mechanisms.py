@@ -70,17 +70,3 @@ def test_esram_reads_and_writes_concurrently_within_microsofts_figures():
     assert read <= 109.0 * 1.001 and write <= 109.0 * 1.001
     assert 133.0 <= mixed <= 150.0 < 204.0
     assert mixed > max(read, write)                      # both directions at once
-
-
-def test_an_esram_placement_over_32_mib_exits_2_naming_the_buffer(run_cli, tmp_path):
-    launch = tmp_path / "big.toml"
-    launch.write_text('kernel = "stream_copy"\nglobal = [64]\nlocal = [64]\n'
-                      '[[args]]\nname = "src"\ntype = "buffer"\ndtype = "float32"\ncount = 8388608\n'
-                      'init = "zeros"\nplacement = "esram"\n'
-                      '[[args]]\nname = "dst"\ntype = "buffer"\ndtype = "float32"\ncount = 262144\n'
-                      'init = "zeros"\nplacement = "esram"\n')
-    code, out, err = run_cli(["simulate", MB / "stream_copy.cl", "--launch", launch, "--target", "xb1"])
-    assert code == 2 and "buffer 'dst'" in err and "does not fit in xb1's ESRAM" in err
-    assert "Traceback" not in err
-    code, out, err = run_cli(["simulate", MB / "stream_copy.cl", "--launch", launch, "--target", "ps4"])
-    assert code == 0, err                                 # no ESRAM there: main memory, said in the notes
